@@ -1,0 +1,296 @@
+"""Builds the MuJoCo model (MJCF) of the jump model from the data files beside this module.
+
+OpenSim data are Y-up (X anterior, Z right); MuJoCo's world is Z-up. The conversion happens here,
+once: a gait2392 vector (x, y, z) becomes (x, -z, y) (X anterior, Y left, Z up).
+"""
+from __future__ import annotations
+
+import functools
+import json
+import math
+import tomllib
+from pathlib import Path
+from xml.sax.saxutils import quoteattr
+
+import mujoco
+import numpy as np
+
+from jumpsim import native
+
+DATA = Path(__file__).parent
+PLUGIN = native.PLUGIN_NAME
+
+GROUPS = ("GMAXI", "GMEDI", "GMINI", "ADDLO", "ADDMA", "ADDBR", "HEXRO",
+          "RECTF", "HAMST", "VASTI", "GASTR", "SOLEU", "OPFLE")
+LEG_DOFS = ("hip_flexion", "hip_adduction", "hip_rotation", "knee_angle",
+            "ankle_angle", "subtalar_angle", "mtp_angle")
+SIDES = ("l", "r")  # index 0 = left, 1 = right, everywhere (GRF, muscles)
+ROOT_DOFS = ("root_tx", "root_ty", "root_tz", "root_rx", "root_ry", "root_rz")
+timestep_default = 0.0005  # s; explicit Euler with stiff exponential contact (REFERENCE.md 4)
+
+_OS_TO_MJ = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
+
+
+class ModelError(RuntimeError):
+    """The model data are inconsistent or the engine plugin is unavailable."""
+
+
+def _mj(v) -> np.ndarray:
+    """A gait2392 (Y-up) vector in MuJoCo's Z-up world."""
+    return _OS_TO_MJ @ np.asarray(v, dtype=float)
+
+
+def _mirror(v, axis: bool = False) -> np.ndarray:
+    """The left side's vector: points z -> -z; rotation axes (pseudo-vectors) (x, y) -> -(x, y)."""
+    x, y, z = v
+    return np.array([-x, -y, z] if axis else [x, y, -z], dtype=float)
+
+
+@functools.cache
+def _data() -> dict:
+    load = lambda name: tomllib.loads((DATA / name).read_text())  # noqa: E731
+    return {"body": load("body.toml"), "muscles": load("muscles.toml"), "contact": load("contact.toml"),
+            "paths": json.loads((DATA / "muscle_paths.json").read_text())["groups"]}
+
+
+def muscle_names() -> list[str]:
+    """The 26 muscles in actuator order: the 13 groups of the left leg, then of the right."""
+    return [f"{g}_{s}" for s in SIDES for g in GROUPS]
+
+
+def _segment_inertial(members: list[tuple[dict, np.ndarray]]) -> tuple[float, np.ndarray, np.ndarray]:
+    """Merged mass, COM and inertia about the COM (gait2392 frame) of rigidly joined bodies,
+    each given as (body data, its origin in the segment frame); parallel-axis theorem."""
+    mass = sum(b["mass"] for b, _ in members)
+    com = sum(b["mass"] * (o + b["com"]) for b, o in members) / mass
+    inertia = np.zeros((3, 3))
+    for b, o in members:
+        r = o + np.asarray(b["com"]) - com
+        inertia += np.diag(b["inertia"]) + b["mass"] * (r @ r * np.eye(3) - np.outer(r, r))
+    return mass, com, inertia
+
+
+def _side_geometry(side: str) -> dict:
+    """Joint locations, axes, ranges, segment inertials and contact points of one leg, MuJoCo frame."""
+    body = _data()["body"]
+    j, bd = body["joints"], body["bodies"]
+    left = side == "l"
+    pt = lambda v: _mj(_mirror(v) if left else v)  # noqa: E731
+    ax = lambda v: _mj(_mirror(v, axis=True) if left else v)  # noqa: E731
+    mir = lambda b: {**b, "com": _mirror(b["com"]) if left else np.asarray(b["com"])}  # noqa: E731
+    zero = np.zeros(3)
+    subtalar = np.asarray(j["subtalar"]["parent_location"], float)
+    if left:
+        subtalar = _mirror(subtalar)
+    mtp = np.asarray(j["mtp"]["parent_location"], float)
+    if left:
+        mtp = _mirror(mtp)
+
+    def inertial(members):
+        m, c, i = _segment_inertial(members)
+        return m, _OS_TO_MJ @ c, _OS_TO_MJ @ i @ _OS_TO_MJ.T
+
+    dofs = {}
+    for joint in ("hip", "knee", "ankle", "subtalar", "mtp"):
+        for name, d in j[joint]["dofs"].items():
+            dofs[name] = {"axis": ax(d["axis"]), "range": np.radians(d["range_deg"])}
+    hinge = np.asarray(j["knee"]["hinge_in_femur"], float)
+    d_tib = np.asarray(j["knee"]["tibia_origin_from_hinge"], float)
+    points = {}
+    for name, p in body["contact_points"].items():
+        loc = np.asarray(p["location"], float)
+        loc = _mirror(loc) if left else loc
+        points[name] = (p["body"], _mj(loc + (subtalar if p["body"] == "calcn" else 0.0)))
+    return {
+        "hip": pt(j["hip"]["parent_location"]),
+        "knee_body": pt(hinge + d_tib), "knee_joint": pt(-d_tib),
+        "ankle": pt(j["ankle"]["parent_location"]),
+        "subtalar": _mj(subtalar), "mtp": _mj(subtalar + mtp),
+        "dofs": dofs,
+        "thigh": inertial([(mir(bd["femur"]), zero)]),
+        "shank": inertial([(mir(bd["tibia"]), zero)]),
+        "foot": inertial([(mir(bd["talus"]), zero), (mir(bd["calcn"]), subtalar)]),
+        "toes": inertial([(mir(bd["toes"]), zero)]),
+        "contacts": points,
+    }
+
+
+def _fmt(v) -> str:
+    return " ".join(f"{x:.9g}" for x in np.ravel(v))
+
+
+def _inertial_xml(m, com, inertia) -> str:
+    full = [inertia[0, 0], inertia[1, 1], inertia[2, 2], inertia[0, 1], inertia[0, 2], inertia[1, 2]]
+    return f'<inertial pos="{_fmt(com)}" mass="{m:.9g}" fullinertia="{_fmt(full)}"/>'
+
+
+def _hinge_xml(name: str, side: str, dof: dict, pos=(0, 0, 0), damping: float = 0.0) -> str:
+    lo, hi = dof["range"]
+    return (f'<joint name="{name}_{side}" type="hinge" pos="{_fmt(pos)}" axis="{_fmt(dof["axis"])}" '
+            f'limited="true" range="{lo:.9g} {hi:.9g}" damping="{damping:.9g}"/>')
+
+
+def _capsule(a, b, radius: float, rgba: str) -> str:
+    return (f'<geom type="capsule" fromto="{_fmt(a)} {_fmt(b)}" size="{radius}" rgba="{rgba}" '
+            'contype="0" conaffinity="0" group="1" mass="0"/>')
+
+
+def _leg_xml(side: str) -> str:
+    g = _side_geometry(side)
+    damp = _data()["body"]["joints"]["damping"]["value"]
+    dofs = g["dofs"]
+    sites = {seg: [] for seg in ("foot", "toes")}
+    for name, (seg, pos) in g["contacts"].items():
+        key = "foot" if seg == "calcn" else "toes"
+        sites[key].append(f'<site name="contact_{side}_{name}" pos="{_fmt(pos)}" size="0.006" '
+                          'rgba="0.9 0.2 0.2 1" group="2"/>')
+    bone, skin = "0.85 0.8 0.7 1", "0.7 0.6 0.5 1"
+    heel = g["contacts"]["heel_medial"][1]
+    return f"""
+    <body name="thigh_{side}" pos="{_fmt(g['hip'])}">
+      {_inertial_xml(*g['thigh'])}
+      {_hinge_xml('hip_flexion', side, dofs['hip_flexion'], damping=damp)}
+      {_hinge_xml('hip_adduction', side, dofs['hip_adduction'], damping=damp)}
+      {_hinge_xml('hip_rotation', side, dofs['hip_rotation'], damping=damp)}
+      {_capsule((0, 0, 0), g['knee_body'], 0.06, skin)}
+      <body name="shank_{side}" pos="{_fmt(g['knee_body'])}">
+        {_inertial_xml(*g['shank'])}
+        {_hinge_xml('knee_angle', side, dofs['knee_angle'], pos=g['knee_joint'], damping=damp)}
+        {_capsule((0, 0, 0), g['ankle'], 0.045, skin)}
+        <body name="foot_{side}" pos="{_fmt(g['ankle'])}">
+          {_inertial_xml(*g['foot'])}
+          {_hinge_xml('ankle_angle', side, dofs['ankle_angle'], damping=damp)}
+          {_hinge_xml('subtalar_angle', side, dofs['subtalar_angle'], pos=g['subtalar'], damping=damp)}
+          {_capsule(heel + (0, 0, 0.02), g['mtp'] + (0, 0, -0.005), 0.025, bone)}
+          {''.join(sites['foot'])}
+          <body name="toes_{side}" pos="{_fmt(g['mtp'])}">
+            {_inertial_xml(*g['toes'])}
+            {_hinge_xml('mtp_angle', side, dofs['mtp_angle'], damping=damp)}
+            {_capsule((0, 0, -0.003), (0.045, 0, -0.005), 0.016, bone)}
+            {''.join(sites['toes'])}
+          </body>
+        </body>
+      </body>
+    </body>"""
+
+
+def _muscle_records() -> list[float]:
+    """Per muscle: group index, side index, F_max, pennation (rad), L_opt, L_slack, path offset."""
+    mus = _data()["muscles"]
+    rec = []
+    for s, _ in enumerate(SIDES):
+        for gi, g in enumerate(GROUPS):
+            p = mus[g]
+            rec += [gi, s, p["f_max"], math.radians(p["pennation_deg"]), p["l_opt"], p["l_slack"],
+                    p.get("path_offset_m", 0.0)]
+    return rec
+
+
+def _path_records() -> list[float]:
+    """Per group: number of terms, then per term the 7 leg-DOF exponents and the coefficient."""
+    paths = _data()["paths"]
+    rec: list[float] = [len(GROUPS)]
+    for g in GROUPS:
+        p = paths[g]
+        cols = [LEG_DOFS.index(d) for d in p["dofs"]]
+        rec.append(len(p["coefficients"]))
+        for expo, c in zip(p["exponents"], p["coefficients"]):
+            full = [0] * len(LEG_DOFS)
+            for col, e in zip(cols, expo):
+                full[col] = e
+            rec += full + [c]
+    return rec
+
+
+def mjcf(timestep: float = timestep_default) -> str:
+    """The model as an MJCF document."""
+    body = _data()["body"]
+    bd = body["bodies"]
+    torso_origin = np.asarray(bd["torso"]["origin_in_pelvis"], float)
+    hat = _segment_inertial([(bd["pelvis"], np.zeros(3)), (bd["torso"], torso_origin)])
+    hat_mj = (hat[0], _OS_TO_MJ @ hat[1], _OS_TO_MJ @ hat[2] @ _OS_TO_MJ.T)
+    contact = _data()["contact"]
+    sites = " ".join(f"contact_{s}_{n}" for s in SIDES for n in body["contact_points"])
+    config = "".join(f'<config key="{k}" value="{v!r}"/>' for k, v in contact.items())
+    config += f'<config key="contact_sites" value="{sites}"/>'
+    actuators = "".join(
+        f'<plugin name="{n}" instance="body" joint="knee_angle_r" gear="0" actdim="2" dyntype="user"/>'
+        for n in muscle_names())
+    skin = "0.7 0.6 0.5 1"
+    head = _mj(torso_origin + [0.0, 0.62, 0.0])
+    return f"""<mujoco model="jumpsim">
+  <compiler angle="radian" autolimits="false"/>
+  <option timestep="{timestep!r}" integrator="Euler" gravity="0 0 {-body['gravity']!r}">
+    <flag contact="disable"/>
+  </option>
+  <size memory="2M"/>
+  <visual><global offwidth="1280" offheight="960"/></visual>
+  <extension>
+    <plugin plugin="{PLUGIN}"><instance name="body">{config}</instance></plugin>
+  </extension>
+  <custom>
+    <numeric name="jumpsim_muscles" data={quoteattr(_fmt(_muscle_records()))}/>
+    <numeric name="jumpsim_paths" data={quoteattr(_fmt(_path_records()))}/>
+  </custom>
+  <worldbody>
+    <light pos="0 -3 4" dir="0 0.6 -0.8" directional="true"/>
+    <geom name="floor" type="plane" size="3 3 0.1" rgba="0.8 0.85 0.9 1" contype="0" conaffinity="0"/>
+    <body name="HAT" pos="0 0 1">
+      <freejoint name="root"/>
+      {_inertial_xml(*hat_mj)}
+      {_capsule(_mj([-0.07, 0.0, 0.08]), _mj([-0.07, 0.0, -0.08]), 0.07, skin)}
+      {_capsule(_mj(torso_origin), head, 0.11, skin)}
+      <geom type="sphere" pos="{_fmt(head + [0.0, 0.0, 0.14])}" size="0.1" rgba="{skin}" contype="0" conaffinity="0" group="1" mass="0"/>
+      {_leg_xml('l')}
+      {_leg_xml('r')}
+    </body>
+  </worldbody>
+  <actuator>{actuators}</actuator>
+  <sensor>
+    <subtreecom name="bcm_pos" body="HAT"/>
+    <subtreelinvel name="bcm_vel" body="HAT"/>
+    <plugin name="body_outputs" instance="body"/>
+  </sensor>
+</mujoco>
+"""
+
+
+@functools.cache
+def _build_cached(timestep: float) -> mujoco.MjModel:
+    native.load()
+    try:
+        return mujoco.MjModel.from_xml_string(mjcf(timestep))
+    except ValueError as err:
+        if PLUGIN in str(err) or "plugin" in str(err).lower():
+            raise ModelError(f"the jump model needs the {PLUGIN} engine plugin, which MuJoCo could not "
+                             f"use: {err}") from err
+        raise
+
+
+def build(timestep: float = timestep_default) -> mujoco.MjModel:
+    """The compiled MuJoCo model (shared, read-only: copy it before changing fields)."""
+    if not (0 < timestep <= 0.002):
+        raise ValueError(f"timestep {timestep!r} s: allowed 0 < timestep <= 0.002 s")
+    return _build_cached(float(timestep))
+
+
+def describe() -> dict:
+    """Segments, DOFs, muscles and total mass: the contract of `jumpsim model --json`."""
+    m = build()
+    mus = _data()["muscles"]
+    segments = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, b) for b in range(1, m.nbody)]
+    dofs = [{"name": n, "range_rad": [-10.0, 10.0] if n.endswith(("tx", "ty")) else
+             ([0.0, 3.0] if n == "root_tz" else [-math.pi, math.pi])} for n in ROOT_DOFS]
+    for j in range(1, m.njnt):
+        dofs.append({"name": mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j),
+                     "range_rad": [float(x) for x in m.jnt_range[j]]})
+    muscles = []
+    for name in muscle_names():
+        g, s = name.rsplit("_", 1)
+        p = mus[g]
+        muscles.append({"name": name, "group": g, "side": "left" if s == "l" else "right",
+                        "description": p["name"], "max_isometric_force_n": p["f_max"],
+                        "pennation_deg": p["pennation_deg"], "optimal_fiber_length_m": p["l_opt"],
+                        "tendon_slack_length_m": p["l_slack"], "path_offset_m": p.get("path_offset_m", 0.0)})
+    return {"segments": segments, "dofs": dofs, "muscles": muscles,
+            "total_mass_kg": float(sum(m.body_mass))}
