@@ -1,0 +1,223 @@
+"""Start postures in static equilibrium.
+
+    from jumpsim.pose import typical_squat
+    start = typical_squat()        # StartState: qpos, muscle states, holding activations
+
+The typical squat: knees flexed TYPICAL_KNEE_FLEXION_DEG, both legs alike. Its other angles (hip
+flexion, adduction, rotation, ankle, subtalar, toes) and the 13 holding activations are one static
+optimization: least squared activations, with the leg DOFs' residual moments driven to zero
+(weighted least squares, scipy), and a weak prior for the posture family: heels flat (heel and
+forefoot level) and the trunk parallel to the shanks. Inside it, for every trial posture, the pelvis
+height and the trunk lean are solved so that the contact springs carry the body weight at their
+loaded depth with the BCM above the centre of pressure; every CE is at muscle-tendon equilibrium.
+"""
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+from scipy.optimize import brentq, least_squares, minimize
+from scipy.optimize import root as root_finding
+
+from jumpsim import native
+from jumpsim.model import GROUPS, LEG_DOFS, SIDES, build
+from jumpsim.muscles import MuscleTable, both_legs, equilibrium_fiber_lengths, geometry
+
+TYPICAL_KNEE_FLEXION_DEG = 95.0  # Mitchell et al. 2017: squat-jump start 98.7 +- 11.2 deg
+
+# Unknowns of the static optimization besides the 13 activations (both legs alike). The thigh's
+# inclination comes from the posture family; these settle with the muscles.
+_SETTLING = ("z", "lean", "ankle_angle", "subtalar_angle", "mtp_angle", "hip_adduction", "hip_rotation")
+_SETTLING_SCALE = np.array([0.01, 0.1, 0.02, 0.02, 0.1, 0.05, 0.05])
+_SETTLING_SPAN = np.array([0.02, 0.3, 0.05, 0.15, 0.3, 0.3, 0.4])
+_FOOT_DOFS = ("ankle_angle", "subtalar_angle", "mtp_angle")
+_MUSCLE_DOFS = ("hip_flexion", "hip_adduction", "hip_rotation", "knee_angle")
+_RESIDUAL_TOLERANCE_NM = 1e-3
+
+
+class EquilibriumError(RuntimeError):
+    """No static equilibrium was found for the requested posture."""
+
+
+@dataclass
+class StartState:
+    """A posture held in static equilibrium: everything a simulation starts from."""
+    qpos: np.ndarray
+    act: np.ndarray            # per muscle (q, L_CE), actuator order
+    plugin_state: np.ndarray   # friction-spring stretches of the contact points
+    holding: np.ndarray        # 13 excitations (= activations) that hold the posture, per group
+    knee_flexion_deg: float
+    bcm: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    residual_nm: float = 0.0   # largest leg moment left unbalanced (N m)
+
+    def joint_angles_deg(self, model: mujoco.MjModel | None = None) -> dict[str, float]:
+        model = model or build()
+        out = {}
+        for j in range(1, model.njnt):
+            name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, j)
+            out[name] = math.degrees(self.qpos[model.jnt_qposadr[j]])
+        return out
+
+    def to_data(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
+        mujoco.mj_resetData(model, data)
+        data.qpos[:] = self.qpos
+        data.act[:] = self.act
+        data.plugin_state[:] = self.plugin_state
+        data.ctrl[:] = both_legs(self.holding)
+        mujoco.mj_forward(model, data)
+
+    def physics_state(self, model: mujoco.MjModel) -> np.ndarray:
+        """The full MuJoCo physics state (mjSTATE_FULLPHYSICS) of this start."""
+        data = mujoco.MjData(model)
+        self.to_data(model, data)
+        spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+        state = np.empty(mujoco.mj_stateSize(model, spec))
+        mujoco.mj_getState(model, data, state, spec)
+        return state
+
+
+class _Posture:
+    """A symmetric posture on its feet: sets it, settles it, gives what still needs holding."""
+
+    def __init__(self, model: mujoco.MjModel, knee_angle: float):
+        self.model = model
+        self.data = mujoco.MjData(model)
+        self.table = MuscleTable.of(model)
+        jid = lambda n: mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, n)  # noqa: E731
+        self.qadr = {(d, s): model.jnt_qposadr[jid(f"{d}_{s}")] for d in LEG_DOFS for s in SIDES}
+        self.dadr = {d: model.jnt_dofadr[jid(f"{d}_r")] for d in LEG_DOFS}
+        sid = lambda n: mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, n)  # noqa: E731
+        self.medial = [sid("contact_r_heel_medial"), sid("contact_r_met1")]
+        self.lateral = [sid("contact_r_heel_lateral"), sid("contact_r_met5")]
+        self.heel, self.fore = [self.medial[0], self.lateral[0]], [self.medial[1], self.lateral[1]]
+        self.contacts = [i for i in range(model.nsite) if model.site(i).name.startswith("contact_")]
+        bid = lambda n: mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, n)  # noqa: E731
+        self.hat, self.thigh, self.shank, self.foot = (bid(n) for n in ("HAT", "thigh_r", "shank_r", "foot_r"))
+        self.weight = float(sum(model.body_mass)) * -model.opt.gravity[2]
+        out = model.sensor_adr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR, "body_outputs")]
+        self.grf_z = [out + 2, out + 8]
+        tilt = -knee_angle / 3.0
+        # the posture: thigh flexion from the vertical, trunk lean, pelvis height, and the leg angles
+        self.p = {"thigh": -knee_angle - tilt, "lean": tilt, "z": 1.0, "hip_adduction": 0.0,
+                  "hip_rotation": 0.0, "knee_angle": knee_angle, "ankle_angle": tilt,
+                  "subtalar_angle": 0.0, "mtp_angle": 0.0}
+        self.activation = np.full(len(GROUPS), native.load().jumpsim_minimal_activation())
+
+    def apply(self, **changes) -> None:
+        """Writes the posture (with changes) and the activations into data; CEs at equilibrium."""
+        self.p.update(changes)
+        p, d = self.p, self.data
+        d.qpos[:] = 0.0
+        d.qvel[:] = 0.0
+        d.qpos[2] = p["z"]
+        d.qpos[3:7] = [math.cos(p["lean"] / 2), 0.0, math.sin(p["lean"] / 2), 0.0]  # forward lean about +y
+        for s in SIDES:
+            d.qpos[self.qadr["hip_flexion", s]] = p["thigh"] + p["lean"]  # the lean rotates the trunk only
+            for dof in LEG_DOFS[1:]:
+                d.qpos[self.qadr[dof, s]] = p[dof]
+        a = both_legs(self.activation)
+        d.act[0::2] = a
+        d.ctrl[:] = a
+        l_mtu, _ = geometry(self.model, d)
+        d.act[1::2] = equilibrium_fiber_lengths(self.table, l_mtu, a)
+        d.qacc[:] = 0.0
+        mujoco.mj_inverse(self.model, d)
+
+    def carry_weight(self) -> None:
+        """Pelvis height at which the contact springs carry the body weight."""
+        def excess(z):
+            self.apply(z=z)
+            return sum(self.data.sensordata[self.grf_z]) / self.weight - 1.0
+
+        self.apply(z=1.0)
+        top = 1.0 - min(self.data.site_xpos[s, 2] for s in self.contacts) + 0.01
+        self.apply(z=brentq(excess, top - 0.05, top, xtol=1e-13))
+
+    def family(self) -> None:
+        """The posture family (kinematic): heels and forefoot level (feet flat, also medial to lateral),
+        the trunk (hip centre -> HAT COM) parallel to the shank (ankle -> knee), the BCM above the
+        middle of the contact points."""
+        d = self.data
+        angle = lambda v: math.atan2(v[0], v[2])  # noqa: E731
+
+        def residual(u):
+            self.apply(thigh=u[0], lean=u[1], ankle_angle=u[2], subtalar_angle=u[3])
+            trunk = d.xipos[self.hat] - d.xpos[self.thigh]
+            shank = d.xpos[self.shank] - d.xpos[self.foot]
+            z = d.site_xpos[:, 2]
+            return np.array([
+                (z[self.heel].mean() - z[self.fore].mean()) / 0.001,
+                (z[self.medial].mean() - z[self.lateral].mean()) / 0.001,
+                (angle(trunk) - angle(shank)) / 0.01,
+                (d.subtree_com[self.hat, 0] - d.site_xpos[self.contacts, 0].mean()) / 0.001])
+
+        p = self.p
+        least_squares(residual, [p["thigh"], p["lean"], p["ankle_angle"], p["subtalar_angle"]],
+                      x_scale=0.1, xtol=1e-12, ftol=1e-12)
+        self.carry_weight()
+
+    def equilibrium(self, x: np.ndarray) -> np.ndarray:
+        """Static-equilibrium residuals of the settling unknowns and activations x, in smooth
+        normalised forms: log of (vertical GRF / weight); the pelvis pitch moment and the ankle,
+        subtalar and toe moments as lever-arm errors (cm) of the loads they balance; the hip and
+        knee moments in units of 10 N m."""
+        n = len(_SETTLING)
+        self.activation = x[n:]
+        self.apply(**dict(zip(_SETTLING, x[:n])))
+        d = self.data
+        fz = sum(d.sensordata[self.grf_z])
+        if fz <= 1e-9:
+            return np.full(2 + len(_FOOT_DOFS) + len(_MUSCLE_DOFS), 50.0)
+        f = d.qfrc_inverse
+        foot = self.weight / 2.0
+        return np.array([math.log(fz / self.weight), f[4] / self.weight / 0.01,
+                         *(f[self.dadr[dof]] / foot / 0.01 for dof in _FOOT_DOFS),
+                         *(f[self.dadr[dof]] / 10.0 for dof in _MUSCLE_DOFS)])
+
+    def hold(self) -> None:
+        """Static optimization: least squared activations such that the posture, settled on its
+        feet, is in equilibrium on every DOF (SLSQP, equality constraints; scaled unknowns)."""
+        n = len(_SETTLING)
+        q_min = native.load().jumpsim_minimal_activation()
+        start = np.array([self.p[k] for k in _SETTLING])
+        scale = np.concatenate([_SETTLING_SCALE, np.full(len(GROUPS), 0.1)])
+        x0 = np.concatenate([start, np.full(len(GROUPS), 0.05)]) / scale
+        bounds = [((lo - w) / s, (lo + w) / s) for lo, w, s in zip(start, _SETTLING_SPAN, _SETTLING_SCALE)]
+        bounds += [(q_min / 0.1, 1.0 / 0.1)] * len(GROUPS)
+        res = minimize(lambda y: 0.01 * float(y[n:] @ y[n:]), x0,
+                       jac=lambda y: np.concatenate([np.zeros(n), 0.02 * y[n:]]),
+                       constraints=[{"type": "eq", "fun": lambda y: self.equilibrium(y * scale)}],
+                       bounds=bounds, method="SLSQP", options={"maxiter": 500, "ftol": 1e-14})
+        self.equilibrium(res.x * scale)
+
+    def residual_nm(self) -> float:
+        """Largest generalized force (N m; N for the pelvis) that the posture still needs."""
+        return float(np.max(np.abs(self.data.qfrc_inverse)))
+
+
+def _solve(knee_flexion_deg: float, model: mujoco.MjModel) -> StartState:
+    post = _Posture(model, -math.radians(knee_flexion_deg))
+    post.family()
+    post.hold()
+    worst = post.residual_nm()
+    if worst > _RESIDUAL_TOLERANCE_NM:
+        raise EquilibriumError(f"no static equilibrium at {knee_flexion_deg:.1f} deg knee flexion "
+                               f"(a generalized force of {worst:.3g} N m left over)")
+    d = post.data
+    return StartState(qpos=d.qpos.copy(), act=d.act.copy(), plugin_state=np.zeros(model.npluginstate),
+                      holding=post.activation.copy(), knee_flexion_deg=knee_flexion_deg,
+                      bcm=d.subtree_com[post.hat].copy(), residual_nm=worst)
+
+
+@functools.cache
+def _typical(timestep: float) -> StartState:
+    return _solve(TYPICAL_KNEE_FLEXION_DEG, build(timestep))
+
+
+def typical_squat(model: mujoco.MjModel | None = None) -> StartState:
+    """The typical start squat (100%) in static equilibrium."""
+    model = model or build()
+    return _typical(float(model.opt.timestep))
