@@ -221,3 +221,17 @@ def typical_squat(model: mujoco.MjModel | None = None) -> StartState:
     """The typical start squat (100%) in static equilibrium."""
     model = model or build()
     return _typical(float(model.opt.timestep))
+
+
+@functools.cache
+def _standing(timestep: float) -> float:
+    post = _Posture(build(timestep), 0.0)
+    post.apply(thigh=0.0, lean=0.0, ankle_angle=0.0)
+    post.carry_weight()
+    return float(post.data.subtree_com[post.hat, 2])
+
+
+def standing_bcm_height(model: mujoco.MjModel | None = None) -> float:
+    """BCM height of the upright posture (every joint angle 0) resting on its loaded contact springs."""
+    model = model or build()
+    return _standing(float(model.opt.timestep))

@@ -126,8 +126,9 @@ def _inertial_xml(m, com, inertia) -> str:
 
 def _hinge_xml(name: str, side: str, dof: dict, pos=(0, 0, 0), damping: float = 0.0) -> str:
     lo, hi = dof["range"]
+    armature = _data()["body"]["joints"]["armature"].get(name, 0.0)
     return (f'<joint name="{name}_{side}" type="hinge" pos="{_fmt(pos)}" axis="{_fmt(dof["axis"])}" '
-            f'limited="true" range="{lo:.9g} {hi:.9g}" damping="{damping:.9g}"/>')
+            f'limited="true" range="{lo:.9g} {hi:.9g}" damping="{damping:.9g}" armature="{armature:.9g}"/>')
 
 
 def _capsule(a, b, radius: float, rgba: str) -> str:

@@ -1,0 +1,124 @@
+"""Muscle excitation patterns: 13 groups x (onset, offset, magnitude), the same on both legs.
+
+    p = Pattern.from_json(text)           # {"muscles": {"GMAXI": {"onset_s": .., "offset_s": .., "magnitude": ..}, ...}}
+    u = p.excitation(times, holding)      # (n, 26) excitations for the simulator
+
+The excitation of a muscle is the start squat's holding level before its onset, the magnitude from
+onset to offset, and zero after (the activation then decays to the minimal active state). An offset
+before the onset means the muscle is never switched on: it is released at the onset.
+"""
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from jumpsim.model import GROUPS
+
+ONSET_RANGE_S = (0.0, 0.5)
+MAGNITUDE_RANGE = (0.0, 1.0)
+FIELDS = ("onset_s", "offset_s", "magnitude")
+N_PARAMETERS = 3 * len(GROUPS)  # the 39 numbers of a pattern
+
+
+class PatternError(ValueError):
+    """A pattern that breaks the format or the allowed ranges; the message names the field."""
+
+
+def _check(field: str, value, lo: float, hi: float) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise PatternError(f"{field} = {value!r}: must be a number in [{lo}, {hi}]")
+    if not lo <= value <= hi:
+        raise PatternError(f"{field} = {value!r}: out of range, allowed [{lo}, {hi}]")
+    return float(value)
+
+
+@dataclass(frozen=True)
+class Pattern:
+    """onset, offset (s) and magnitude per muscle group, in GROUPS order."""
+    onset: np.ndarray
+    offset: np.ndarray
+    magnitude: np.ndarray
+
+    def __post_init__(self):
+        for name, values, (lo, hi) in (("onset_s", self.onset, ONSET_RANGE_S), ("offset_s", self.offset, ONSET_RANGE_S),
+                                       ("magnitude", self.magnitude, MAGNITUDE_RANGE)):
+            if np.shape(values) != (len(GROUPS),):
+                raise PatternError(f"{name}: expected {len(GROUPS)} values, got shape {np.shape(values)}")
+            for g, v in zip(GROUPS, values):
+                _check(f"muscles.{g}.{name}", float(v), lo, hi)
+
+    # ---- the parameter vector of the optimizers (39 numbers: onsets, offsets, magnitudes) ----
+    @classmethod
+    def from_vector(cls, x) -> "Pattern":
+        x = np.asarray(x, float)
+        if x.shape != (N_PARAMETERS,):
+            raise PatternError(f"a pattern vector has {N_PARAMETERS} numbers, got shape {x.shape}")
+        n = len(GROUPS)
+        return cls(x[:n].copy(), x[n:2 * n].copy(), x[2 * n:].copy())
+
+    def vector(self) -> np.ndarray:
+        return np.concatenate([self.onset, self.offset, self.magnitude])
+
+    @staticmethod
+    def bounds() -> tuple[np.ndarray, np.ndarray]:
+        n = len(GROUPS)
+        lo = np.array([ONSET_RANGE_S[0]] * 2 * n + [MAGNITUDE_RANGE[0]] * n)
+        hi = np.array([ONSET_RANGE_S[1]] * 2 * n + [MAGNITUDE_RANGE[1]] * n)
+        return lo, hi
+
+    # ---- the file format ----
+    @classmethod
+    def from_dict(cls, doc) -> "Pattern":
+        if not isinstance(doc, dict) or not isinstance(doc.get("muscles"), dict):
+            raise PatternError('a pattern is a JSON object with a "muscles" object of the 13 groups')
+        muscles = doc["muscles"]
+        unknown = sorted(set(muscles) - set(GROUPS))
+        if unknown:
+            raise PatternError(f"muscles.{unknown[0]}: unknown muscle group; allowed: {', '.join(GROUPS)}")
+        missing = [g for g in GROUPS if g not in muscles]
+        if missing:
+            raise PatternError(f"muscles.{missing[0]}: missing; a pattern names all 13 groups: {', '.join(GROUPS)}")
+        values = {f: [] for f in FIELDS}
+        for g in GROUPS:
+            entry = muscles[g]
+            if not isinstance(entry, dict):
+                raise PatternError(f"muscles.{g} = {entry!r}: must be an object with {', '.join(FIELDS)}")
+            for f in FIELDS:
+                if f not in entry:
+                    raise PatternError(f"muscles.{g}.{f}: missing")
+                lo, hi = MAGNITUDE_RANGE if f == "magnitude" else ONSET_RANGE_S
+                values[f].append(_check(f"muscles.{g}.{f}", entry[f], lo, hi))
+            extra = sorted(set(entry) - set(FIELDS))
+            if extra:
+                raise PatternError(f"muscles.{g}.{extra[0]}: unknown field; allowed: {', '.join(FIELDS)}")
+        return cls(*(np.array(values[f]) for f in FIELDS))
+
+    @classmethod
+    def from_json(cls, text: str) -> "Pattern":
+        try:
+            doc = json.loads(text)
+        except json.JSONDecodeError as err:
+            raise PatternError(f"malformed JSON at line {err.lineno}, column {err.colno}: {err.msg}") from err
+        return cls.from_dict(doc)
+
+    def to_dict(self) -> dict:
+        return {"muscles": {g: {"onset_s": float(a), "offset_s": float(b), "magnitude": float(c)}
+                            for g, a, b, c in zip(GROUPS, self.onset, self.offset, self.magnitude)}}
+
+    # ---- the excitation it makes ----
+    def excitation(self, times: np.ndarray, holding: np.ndarray) -> np.ndarray:
+        """Excitations (len(times), 26) in actuator order for a start squat held at `holding` (13)."""
+        t = np.asarray(times, float)[:, None]
+        on = t >= self.onset
+        active = on & (t < np.maximum(self.offset, self.onset))
+        per_group = np.where(on, np.where(active, self.magnitude, 0.0), holding)
+        return np.concatenate([per_group, per_group], axis=1)  # left, right
+
+    @classmethod
+    def holding(cls) -> "Pattern":
+        """The pattern that never switches on: every muscle stays at its holding level until 0.5 s."""
+        n = len(GROUPS)
+        return cls(np.full(n, 0.5), np.full(n, 0.5), np.zeros(n))
