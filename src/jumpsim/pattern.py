@@ -74,6 +74,9 @@ class Pattern:
     def from_dict(cls, doc) -> "Pattern":
         if not isinstance(doc, dict) or not isinstance(doc.get("muscles"), dict):
             raise PatternError('a pattern is a JSON object with a "muscles" object of the 13 groups')
+        unknown_keys = sorted(set(doc) - {"muscles", "provenance", "description"})
+        if unknown_keys:
+            raise PatternError(f"{unknown_keys[0]}: unknown field; a pattern file has muscles, provenance, description")
         muscles = doc["muscles"]
         unknown = sorted(set(muscles) - set(GROUPS))
         if unknown:
