@@ -1,0 +1,18 @@
+"""Optimal muscle excitation patterns (issue 3): objectives, CMA-ES, Bremermann's method.
+
+    from jumpsim.optimize import optimize
+    result = optimize(squat_percent=100, height_percent=100, optimizer="cma", seed=0, out="max.json")
+
+See run.optimize for the whole procedure, objectives for the scores, cmaes and bremermann for the
+optimizers, checkpoint for the resumable state.
+"""
+from jumpsim.optimize.base import OptimizerResult
+from jumpsim.optimize.bremermann import minimize_bremermann
+from jumpsim.optimize.checkpoint import CheckpointError
+from jumpsim.optimize.cmaes import minimize_cma
+from jumpsim.optimize.objectives import MaxHeight, TargetHeight
+from jumpsim.optimize.run import (DEFAULT_BUDGET, HEIGHT_RANGE, OPTIMIZERS, SQUAT_RANGE, OptimizationResult,
+                                  optimize)
+
+__all__ = ["optimize", "OptimizationResult", "OptimizerResult", "MaxHeight", "TargetHeight", "minimize_cma",
+           "minimize_bremermann", "CheckpointError", "DEFAULT_BUDGET", "SQUAT_RANGE", "HEIGHT_RANGE", "OPTIMIZERS"]

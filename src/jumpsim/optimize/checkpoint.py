@@ -1,0 +1,104 @@
+"""Atomic files and resumable optimizer state.
+
+A checkpoint is a pickle next to the output (``OUT.checkpoint.pkl``) holding the problem key (what
+is being optimized: objective, start squat, target, optimizer, seed, ...) and the optimizer's state
+at the end of its last complete iteration. Written atomically (a temporary file in the same
+directory, then ``os.replace``), so an interrupted write never leaves a broken checkpoint.
+
+Only load checkpoints you wrote yourself: unpickling runs code from the file.
+"""
+from __future__ import annotations
+
+import json
+import os
+import pickle
+import tempfile
+from pathlib import Path
+
+CHECKPOINT_SUFFIX = ".checkpoint.pkl"
+FORMAT = 1
+
+
+class CheckpointError(ValueError):
+    """A checkpoint that cannot be resumed: unreadable, or of a different problem."""
+
+
+def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> None:
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except FileNotFoundError:
+            pass
+        raise
+
+
+def atomic_write_json(path: str | os.PathLike, doc) -> None:
+    atomic_write_bytes(path, (json.dumps(doc, indent=2) + "\n").encode())
+
+
+def checkpoint_path(out: str | os.PathLike) -> Path:
+    return Path(str(out) + CHECKPOINT_SUFFIX)
+
+
+class Checkpointer:
+    """Writes the optimizer state every `every` evaluations (at iteration boundaries) and on
+    interruption; `load` returns a saved state of the same problem or None."""
+
+    def __init__(self, path: str | os.PathLike | None, key: dict, every: int = 200):
+        if isinstance(every, bool) or not isinstance(every, int) or every < 1:
+            raise ValueError(f"checkpoint_every = {every!r}: must be a positive number of evaluations")
+        self.path = Path(path) if path is not None else None
+        self.key = dict(key)
+        self.every = every
+        self._last_written = None
+        self._latest: bytes | None = None
+        self._latest_evaluations = None
+
+    def load(self) -> dict | None:
+        if self.path is None or not self.path.exists():
+            return None
+        try:
+            doc = pickle.loads(self.path.read_bytes())
+        except Exception as err:  # noqa: BLE001 - any unreadable file is the same user error
+            raise CheckpointError(f"checkpoint {self.path}: cannot read it ({err}); delete it to start afresh") from err
+        if not isinstance(doc, dict) or doc.get("format") != FORMAT or "key" not in doc:
+            raise CheckpointError(f"checkpoint {self.path}: not a jumpsim optimizer checkpoint; delete it "
+                                  "to start afresh")
+        if doc["key"] != self.key:
+            diffs = [f"{k} {doc['key'].get(k)!r} (asked: {self.key.get(k)!r})"
+                     for k in sorted(set(doc["key"]) | set(self.key)) if doc["key"].get(k) != self.key.get(k)]
+            raise CheckpointError(f"checkpoint {self.path} is of a different problem: {'; '.join(diffs)}. "
+                                  "Delete it or choose another output file")
+        self._last_written = doc["state"]["evaluations"]
+        return doc["state"]
+
+    def snapshot(self, state: dict) -> None:
+        """Records the state at an iteration boundary; writes it if `every` evaluations have passed."""
+        if self.path is None:
+            return
+        self._latest = pickle.dumps({"format": FORMAT, "key": self.key, "state": state})
+        self._latest_evaluations = state["evaluations"]
+        if self._last_written is None or state["evaluations"] - self._last_written >= self.every:
+            self.flush()
+
+    def flush(self) -> None:
+        """Writes the latest snapshot (called on interruption too)."""
+        if self.path is None or self._latest is None or self._latest_evaluations == self._last_written:
+            return
+        atomic_write_bytes(self.path, self._latest)
+        self._last_written = self._latest_evaluations
+
+    def remove(self) -> None:
+        if self.path is not None:
+            try:
+                self.path.unlink()
+            except FileNotFoundError:
+                pass

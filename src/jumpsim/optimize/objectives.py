@@ -1,0 +1,190 @@
+"""Objectives of the jump optimization, each evaluating a whole population per call (batched on
+MuJoCo's native threads through `simulate_many`). All scores are minimised and always finite.
+
+    obj = MaxHeight(start)                          # score = -apex BCM height (m)
+    obj = TargetHeight(start, flight_height_m=0.3)  # score = effort, + a dominating penalty off target
+    scores = obj(X)                                 # X: (m, 39) pattern vectors -> (m,) scores
+
+Robustness: if a simulation goes unstable (`SimulationError`), the batch is simulated again without
+the unstable patterns (simulations are independent and bit-identical in any batch), and the
+unstable ones get the finite score `UNSTABLE_SCORE`, worse than any simulated jump.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from jumpsim.metrics import apex_height, takeoff_index
+from jumpsim.model import build
+from jumpsim.muscles import MuscleTable
+from jumpsim.pattern import N_PARAMETERS, Pattern
+from jumpsim.simulate import DEFAULT_DURATION_S, SimulationError, Trajectory, simulate_many
+
+# Maximal jump: -apex is about -1 m or more, so +1 is worse than any simulated pattern
+UNSTABLE_SCORE_MAX = 1.0
+# Target height: effort (force-weighted mean of a^2, s) < duration; the penalty adds more than that
+TOLERANCE_M = 0.001          # |flight height - H| allowed
+PENALTY_PER_M = 1000.0       # 1 per mm of violation beyond the tolerance
+NO_TAKEOFF_REFERENCE_M = 3.0  # a BCM height no jump on the ground reaches (orders non-take-offs)
+
+
+def simulate_robust(patterns: list[Pattern], start, duration: float, model: mujoco.MjModel,
+                    nthread: int | None) -> list[Trajectory | None]:
+    """simulate_many, with None for the patterns whose simulation went unstable."""
+    out: list[Trajectory | None] = [None] * len(patterns)
+    todo = list(range(len(patterns)))
+    while todo:
+        batch = [patterns[i] for i in todo]
+        try:
+            # one pattern runs on the calling thread (simulate_many's pool wants nthread=0 then)
+            trajs = simulate_many(batch, start, duration, model=model, nthread=0 if len(batch) == 1 else nthread)
+        except SimulationError as err:
+            bad = {todo[j] for j in err.indices}
+            if not bad:
+                raise
+            todo = [i for i in todo if i not in bad]
+            continue
+        for i, t in zip(todo, trajs):
+            out[i] = t
+        break
+    return out
+
+
+@dataclass
+class Evaluation:
+    """What an objective saw of one pattern (for history and reporting)."""
+    score: float
+    stable: bool
+    took_off: bool
+    apex_m: float
+    flight_height_m: float
+    effort: float | None = None
+
+
+def flight_height(traj: Trajectory) -> float:
+    """v_takeoff^2 / 2g (0 if it never takes off or leaves the ground moving down)."""
+    k = takeoff_index(traj)
+    if k is None:
+        return 0.0
+    vz = float(traj.bcm_vel[k, 2])
+    return max(vz, 0.0) ** 2 / (2 * traj.gravity)
+
+
+class JumpObjective:
+    """Base: simulates a population of 39-vectors from one start and scores each trajectory."""
+    name = "jump"
+
+    def __init__(self, start, duration: float = DEFAULT_DURATION_S, model: mujoco.MjModel | None = None,
+                 nthread: int | None = None):
+        self.model = model or build()
+        self.start = start
+        self.duration = float(duration)
+        self.nthread = nthread
+        self.lower, self.upper = Pattern.bounds()
+        self.last: list[Evaluation] = []
+
+    def patterns(self, X) -> list[Pattern]:
+        X = np.atleast_2d(np.asarray(X, float))
+        if X.shape[1] != N_PARAMETERS:
+            raise ValueError(f"pattern vectors have {N_PARAMETERS} numbers, got shape {X.shape}")
+        # optimizers keep inside the bounds; the clip only removes rounding at the bounds
+        return [Pattern.from_vector(np.clip(x, self.lower, self.upper)) for x in X]
+
+    def evaluate(self, X) -> list[Evaluation]:
+        trajs = simulate_robust(self.patterns(X), self.start, self.duration, self.model, self.nthread)
+        self.last = [self.score_trajectory(t) for t in trajs]
+        return self.last
+
+    def __call__(self, X) -> np.ndarray:
+        return np.array([e.score for e in self.evaluate(X)])
+
+    def score_trajectory(self, traj: Trajectory | None) -> Evaluation:
+        raise NotImplementedError
+
+    def describe(self, score: float) -> str:
+        return f"score {score:.5g}"
+
+
+class MaxHeight(JumpObjective):
+    """Maximal jump: score = -apex height of the BCM (m), the paper's m g h + m hdot^2 / 2 as a height:
+    BCM height at take-off + v^2/2g. A pattern that never takes off scores -(the highest BCM height
+    it reached on the ground), so failed jumps are finite and ordered by how high they got; an
+    unstable simulation scores UNSTABLE_SCORE_MAX (+1), worse than any simulated pattern."""
+    name = "max_height"
+
+    def score_trajectory(self, traj):
+        if traj is None:
+            return Evaluation(UNSTABLE_SCORE_MAX, False, False, float("nan"), 0.0)
+        apex = apex_height(traj)
+        return Evaluation(-apex, True, takeoff_index(traj) is not None, apex, flight_height(traj))
+
+    def describe(self, score):
+        return f"apex {-score:.4f} m" if score < UNSTABLE_SCORE_MAX else "unstable"
+
+
+class TargetHeight(JumpObjective):
+    """Jump exactly `flight_height_m` high (flight height v_takeoff^2/2g) with the least effort.
+
+    Effort = sum_i F_max,i * integral_0^t_takeoff a_i(t)^2 dt / sum_i F_max,i over the 26 muscles:
+    the force-weighted (F_max) integral of squared activation over the push-off, from the start of
+    the simulation (where the pattern's onsets are measured from) to take-off, divided by the total
+    F_max so it is in seconds (a force-weighted mean of a^2 times time; < the simulated duration).
+
+    Constraint |flight height - H| <= TOLERANCE_M (1 mm), as a penalty that dominates effort: a
+    violating pattern scores duration + PENALTY_PER_M * (|flight height - H| - 1 mm) + effort, so it is
+    worse than every pattern that meets the constraint (their effort is < duration), and violators are
+    ordered by their violation (1 per mm; effort only breaks near-ties). A pattern that never takes
+    off counts as flight height -(NO_TAKEOFF_REFERENCE_M - highest BCM reached): worse than any
+    take-off and ordered by how high it got. Unstable simulations score worse than all of these.
+    """
+    name = "target_height"
+
+    def __init__(self, start, flight_height_m: float, **kwargs):
+        super().__init__(start, **kwargs)
+        if not (np.isfinite(flight_height_m) and flight_height_m > 0):
+            raise ValueError(f"flight_height_m = {flight_height_m!r}: must be a positive number of metres")
+        self.target = float(flight_height_m)
+        table = MuscleTable.of(self.model)
+        self.weights = table.f_max / table.f_max.sum()
+        self.unstable_score = self._penalised(0.0, self.target + NO_TAKEOFF_REFERENCE_M + 1.0)
+
+    @classmethod
+    def from_percent(cls, start, percent: float, max_flight_height_m: float, **kwargs) -> "TargetHeight":
+        """H = percent % of a maximal flight height."""
+        return cls(start, percent / 100.0 * max_flight_height_m, **kwargs)
+
+    def effort(self, traj: Trajectory) -> float:
+        k = takeoff_index(traj)
+        end = len(traj.time) if k is None else k
+        return float((traj.activation[:end] ** 2 @ self.weights).sum() * traj.timestep)
+
+    def _penalised(self, effort: float, miss_m: float) -> float:
+        excess = miss_m - TOLERANCE_M
+        if excess <= 0:
+            return effort
+        return self.duration + PENALTY_PER_M * excess + effort
+
+    def score_trajectory(self, traj):
+        if traj is None:
+            return Evaluation(self.unstable_score, False, False, float("nan"), 0.0)
+        effort = self.effort(traj)
+        took_off = takeoff_index(traj) is not None
+        if took_off:
+            flight = flight_height(traj)
+            h_equivalent = flight
+        else:
+            flight = 0.0
+            h_equivalent = -(NO_TAKEOFF_REFERENCE_M - float(traj.bcm_pos[:, 2].max()))
+        score = self._penalised(effort, abs(h_equivalent - self.target))
+        return Evaluation(score, True, took_off, apex_height(traj), flight, effort)
+
+    def feasible(self, score: float) -> bool:
+        return score < self.duration
+
+    def describe(self, score):
+        if self.feasible(score):
+            return f"effort {score:.5f} s (on target)"
+        miss = (score - self.duration) / PENALTY_PER_M + TOLERANCE_M
+        return f"off target by ~{1000 * miss:.1f} mm"

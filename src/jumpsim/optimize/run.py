@@ -1,0 +1,207 @@
+"""The optimization of issue 3 in one call: optimal excitation patterns from a start squat.
+
+    from jumpsim.optimize import optimize
+    res = optimize(squat_percent=100, height_percent=100, optimizer="cma", seed=0, out="max.json")
+    res.pattern, res.metrics, res.provenance
+
+height_percent 100 maximises the apex height of the BCM; below 100 it finds the least-effort
+pattern whose flight height is within 1 mm of height_percent % of the maximal flight height from the
+same start (see objectives.TargetHeight). That maximal flight height is `max_height_m` if given,
+else the one of a shipped pattern `jumpsim/data/max_height_squat<P>.json`, else it is optimized
+first (with the same optimizer, seed and budget; with `out`, its result is kept as
+`OUT.max_height.json` and reused by a rerun).
+
+With `out`, the optimizer state is checkpointed to `OUT.checkpoint.pkl` every `checkpoint_every`
+evaluations and on interruption; running the same call again resumes from it (a checkpoint of a
+different problem is refused with CheckpointError), and it is deleted once the pattern file is
+written (atomically: the pattern, a description and the provenance).
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+
+import jumpsim
+from jumpsim.model import build
+from jumpsim.optimize.base import check_budget, check_seed
+from jumpsim.optimize.bremermann import minimize_bremermann
+from jumpsim.optimize.checkpoint import Checkpointer, atomic_write_json, checkpoint_path
+from jumpsim.optimize.cmaes import minimize_cma
+from jumpsim.optimize.objectives import MaxHeight, TargetHeight, simulate_robust
+from jumpsim.optimize.startstate import start_state
+from jumpsim.pattern import Pattern
+from jumpsim.simulate import DEFAULT_DURATION_S
+
+SQUAT_RANGE = (80.0, 130.0)
+HEIGHT_RANGE = (50.0, 100.0)
+OPTIMIZERS = ("cma", "bremermann")
+DEFAULT_BUDGET = 2000
+DEFAULT_CHECKPOINT_EVERY = 200
+MAX_STAGE_SUFFIX = ".max_height.json"
+
+
+@dataclass
+class OptimizationResult:
+    pattern: Pattern
+    metrics: dict                 # JumpMetrics of the best pattern (re-simulated)
+    score: float                  # its objective score (minimised)
+    evaluations: int
+    history: list[dict]           # per iteration: evaluations, best_score, elapsed_s
+    provenance: dict
+    target_flight_height_m: float | None = None
+    effort: float | None = None   # TargetHeight effort of the best pattern (s), see objectives
+    stop: str = ""
+    out: str | None = None
+    description: str = ""
+    extra: dict = field(default_factory=dict)
+
+    def to_dict(self) -> dict:
+        """The pattern file: the pattern format plus description and provenance."""
+        return {"description": self.description, **self.pattern.to_dict(), "provenance": self.provenance}
+
+
+def shipped_max_pattern_name(squat_percent: float) -> str:
+    return f"max_height_squat{squat_percent:g}.json"
+
+
+def _number(name: str, value, lo: float, hi: float, unit: str = "%") -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)) \
+            or not math.isfinite(value):
+        raise ValueError(f"{name} = {value!r}: must be a number in [{lo:g}, {hi:g}]{unit}")
+    if not lo <= value <= hi:
+        raise ValueError(f"{name} = {value!r}: out of range, allowed [{lo:g}, {hi:g}]{unit}")
+    return float(value)
+
+
+def _validate(squat_percent, height_percent, optimizer, seed, budget, out, nthread, max_height_m, duration):
+    squat = _number("squat_percent", squat_percent, *SQUAT_RANGE)
+    height = _number("height_percent", height_percent, *HEIGHT_RANGE)
+    if optimizer not in OPTIMIZERS:
+        raise ValueError(f"optimizer = {optimizer!r}: allowed {' | '.join(OPTIMIZERS)}")
+    seed = check_seed(seed)
+    budget = DEFAULT_BUDGET if budget is None else check_budget(budget)
+    if nthread is not None and (isinstance(nthread, bool) or not isinstance(nthread, int) or nthread < 0):
+        raise ValueError(f"nthread = {nthread!r}: must be a non-negative integer (or None for all cores)")
+    if max_height_m is not None:
+        max_height_m = _number("max_height_m", max_height_m, 0.0, 3.0, " m")
+        if max_height_m <= 0:
+            raise ValueError(f"max_height_m = {max_height_m!r}: must be a positive flight height in metres")
+    duration = _number("duration", duration, 0.05, 5.0, " s")
+    if out is not None:
+        parent = Path(out).resolve().parent
+        if not parent.is_dir():
+            raise ValueError(f"out = {str(out)!r}: its directory {str(parent)!r} does not exist")
+        if not os.access(parent, os.W_OK):
+            raise ValueError(f"out = {str(out)!r}: its directory is not writable")
+    return squat, height, seed, budget, max_height_m, duration
+
+
+def _example_pattern() -> Pattern:
+    return Pattern.from_json(resources.files("jumpsim.data").joinpath("example_pattern.json").read_text())
+
+
+def _shipped_max_pattern(squat: float) -> Pattern | None:
+    f = resources.files("jumpsim.data").joinpath(shipped_max_pattern_name(squat))
+    return Pattern.from_json(f.read_text()) if f.is_file() else None
+
+
+def _read_stage(path: Path, expect: dict) -> Pattern | None:
+    """A maximal-jump stage file written by an earlier run with the same settings, or None."""
+    try:
+        doc = json.loads(path.read_text())
+        prov = doc.get("provenance", {})
+        if all(prov.get(k) == v for k, v in expect.items()):
+            return Pattern.from_dict(doc)
+    except (OSError, ValueError):
+        pass
+    return None
+
+
+def optimize(squat_percent: float = 100.0, height_percent: float = 100.0, optimizer: str = "cma",
+             seed: int = 0, budget: int | None = None, out: str | os.PathLike | None = None,
+             progress: bool = True, nthread: int | None = None, max_height_m: float | None = None, *,
+             duration: float = DEFAULT_DURATION_S, popsize: int | None = None, directions: int = 1,
+             checkpoint_every: int = DEFAULT_CHECKPOINT_EVERY, x0: Pattern | None = None) -> OptimizationResult:
+    """Optimal pattern from a `squat_percent` start (80..130) for a jump of `height_percent` (50..100) of
+    the maximal one; `max_height_m` = the maximal flight height (m) from that start, if known.
+    `budget` = simulations (default DEFAULT_BUDGET); `nthread` = simulation threads (None: all cores);
+    `popsize` (CMA) and `directions` (Bremermann) tune the optimizers; `x0` overrides the start pattern
+    (default: the built-in example pattern for the maximal jump; for a target height the maximal
+    pattern with its magnitudes scaled by height_percent/100)."""
+    squat, height, seed, budget, max_height_m, duration = _validate(
+        squat_percent, height_percent, optimizer, seed, budget, out, nthread, max_height_m, duration)
+    model = build()
+    start = start_state(squat, model)
+    kwargs = dict(duration=duration, model=model, nthread=nthread)
+    target = None
+    if height >= 100.0:
+        objective = MaxHeight(start, **kwargs)
+        x_start = x0 or _example_pattern()
+    else:
+        max_pattern = None
+        if max_height_m is None:
+            max_pattern = _shipped_max_pattern(squat)
+            if max_pattern is None:
+                stage = Path(str(out) + MAX_STAGE_SUFFIX) if out is not None else None
+                expect = {"objective": "max_height", "squat_percent": squat, "optimizer": optimizer, "seed": seed}
+                if stage is not None and stage.exists():
+                    max_pattern = _read_stage(stage, expect)
+                if max_pattern is None:
+                    first = optimize(squat, 100.0, optimizer, seed, budget, stage, progress, nthread,
+                                     duration=duration, popsize=popsize, directions=directions,
+                                     checkpoint_every=checkpoint_every)
+                    max_pattern = first.pattern
+            traj = simulate_robust([max_pattern], start, duration, model, 0)[0]
+            if traj is None:
+                raise RuntimeError("the maximal-jump pattern's simulation went unstable")
+            max_height_m = MaxHeight(start, **kwargs).score_trajectory(traj).flight_height_m
+            if max_height_m <= 0:
+                raise RuntimeError("the maximal-jump pattern does not take off: no target height to scale")
+        objective = TargetHeight.from_percent(start, height, max_height_m, **kwargs)
+        target = objective.target
+        if x0 is not None:
+            x_start = x0
+        else:
+            base = max_pattern or _shipped_max_pattern(squat) or _example_pattern()
+            x_start = Pattern(base.onset, base.offset, base.magnitude * height / 100.0)
+
+    key = {"objective": objective.name, "squat_percent": squat, "height_percent": height,
+           "target_flight_height_m": target, "optimizer": optimizer, "seed": seed, "duration": duration,
+           "popsize": popsize, "directions": directions, "x0": x_start.vector().tolist(),
+           "version": jumpsim.__version__}
+    checkpointer = Checkpointer(checkpoint_path(out) if out is not None else None, key, checkpoint_every)
+    lower, upper = Pattern.bounds()
+    common = dict(checkpointer=checkpointer, progress=progress, describe=objective.describe)
+    if optimizer == "cma":
+        res = minimize_cma(objective, x_start.vector(), lower, upper, budget, seed, popsize=popsize, **common)
+    else:
+        res = minimize_bremermann(objective, x_start.vector(), lower, upper, budget, seed,
+                                  directions=directions, **common)
+
+    best = Pattern.from_vector(np.clip(res.x, lower, upper))
+    traj = simulate_robust([best], start, duration, model, 0)[0]
+    from jumpsim.metrics import metrics
+    summary = metrics(traj).to_dict()
+    effort = objective.effort(traj) if isinstance(objective, TargetHeight) else None
+    provenance = {"objective": objective.name, "squat_percent": squat, "height_percent": height,
+                  "optimizer": optimizer, "seed": seed, "evaluations": res.evaluations,
+                  "version": jumpsim.__version__}
+    name = {"cma": "CMA-ES", "bremermann": "Bremermann's method"}[optimizer]
+    if target is None:
+        what = f"Maximal jump from the {squat:g}% squat"
+    else:
+        what = (f"Least-effort jump to {height:g}% of the maximal flight height ({target:.4f} m of "
+                f"{max_height_m:.4f} m) from the {squat:g}% squat")
+    description = f"{what}: {name}, seed {seed}, {res.evaluations} simulations of {duration:g} s."
+    result = OptimizationResult(best, summary, res.f, res.evaluations, res.history, provenance, target, effort,
+                                res.stop, str(out) if out is not None else None, description)
+    if out is not None:
+        atomic_write_json(out, result.to_dict())
+        checkpointer.remove()
+    return result

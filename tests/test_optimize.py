@@ -1,0 +1,285 @@
+"""The optimization machinery (issue 3): Bremermann's quartic line search, CMA-ES and Bremermann on
+the jump, seeds, checkpoint/resume, bounds, input errors. Short simulations (0.45 s), small budgets."""
+import json
+import pickle
+
+import numpy as np
+import pytest
+
+from jumpsim.optimize import (CheckpointError, MaxHeight, TargetHeight, minimize_bremermann, minimize_cma,
+                              optimize)
+from jumpsim.optimize import objectives as objectives_module
+from jumpsim.optimize.bremermann import quartic_coefficients, stationary_points
+from jumpsim.optimize.checkpoint import Checkpointer, checkpoint_path
+from jumpsim.optimize.objectives import PENALTY_PER_M, TOLERANCE_M, UNSTABLE_SCORE_MAX
+from jumpsim.pattern import Pattern
+
+SHORT = 0.45
+FAST = dict(duration=SHORT, progress=False, popsize=6)
+
+
+def bowl(m):
+    return lambda X: ((np.atleast_2d(X) - m) ** 2).sum(axis=1)
+
+
+# ---------------- Bremermann's quartic step ----------------
+
+def test_quartic_through_five_values_is_exact():
+    c = np.array([0.7, -0.2, -1.5, 0.3, 2.0])
+    f5 = np.polyval(c, np.array([-2.0, -1.0, 0.0, 1.0, 2.0]))
+    np.testing.assert_allclose(quartic_coefficients(f5), c, atol=1e-12)
+    roots = stationary_points(f5)
+    np.testing.assert_allclose(np.polyval(np.polyder(c), roots), 0, atol=1e-10)
+    assert len(roots) == 3  # the cubic has three real roots here, the global minimum first
+    grid = np.linspace(-5, 5, 200001)
+    assert abs(roots[0] - grid[np.argmin(np.polyval(c, grid))]) < 1e-4
+
+
+def test_quadratic_along_the_line_gives_its_vertex():
+    f5 = [(t - 0.37) ** 2 for t in (-2, -1, 0, 1, 2)]
+    np.testing.assert_allclose(stationary_points(f5), [0.37], atol=1e-12)
+    assert stationary_points([1.0] * 5).size == 0  # flat: nothing to move to
+
+
+def test_one_iteration_finds_the_minimum_of_a_quartic_exactly():
+    # 1D: the direction is the axis; one iteration = x0 + 4 steps + up to 3 stationary points
+    f = lambda X: np.array([(x - 0.7) ** 2 * (x + 1.1) ** 2 + 0.3 * x for x in np.atleast_2d(X)[:, 0]])
+    grid = np.linspace(-3, 3, 600001)
+    x_true = grid[np.argmin(f(grid[:, None]))]
+    res = minimize_bremermann(f, [0.0], [-10.0], [10.0], budget=8, seed=0, s0=0.05, progress=False)
+    assert res.evaluations <= 8 and len(res.history) == 2
+    # the exact stationary point, not a grid neighbour: f'(x) = 0 to rounding
+    x = res.x[0]
+    df = 2 * (x - 0.7) * (x + 1.1) ** 2 + 2 * (x - 0.7) ** 2 * (x + 1.1) + 0.3
+    assert abs(df) < 1e-9 and abs(x - x_true) < 1e-4
+
+
+def test_bremermann_improves_a_quadratic_bowl():
+    m = np.array([0.2, 0.8, 0.35, 0.6, 0.5])
+    x0 = np.full(5, 0.95)
+    f = bowl(m)
+    res = minimize_bremermann(f, x0, np.zeros(5), np.ones(5), budget=400, seed=3, progress=False)
+    assert res.f < 1e-3 * f(x0)[0]
+    best = [h["best_score"] for h in res.history]
+    assert all(b1 <= b0 for b0, b1 in zip(best, best[1:]))  # moves only when it improves
+
+
+@pytest.mark.parametrize("minimize", [minimize_cma, minimize_bremermann])
+def test_bounds_are_respected(minimize):
+    lo, hi = np.array([0.0, 0.0, 0.0]), np.array([0.5, 0.5, 1.0])
+    seen = []
+
+    def f(X):
+        seen.append(np.array(X))
+        return bowl(np.array([-1.0, 0.25, 2.0]))(X)  # minimum outside the box: pushes on the bounds
+
+    kwargs = {"popsize": 6} if minimize is minimize_cma else {"directions": 2}
+    res = minimize(f, [0.4, 0.1, 0.5], lo, hi, budget=300, seed=1, progress=False, **kwargs)
+    X = np.vstack(seen)
+    assert res.evaluations == len(X) <= 300
+    assert (X >= lo).all() and (X <= hi).all()
+    np.testing.assert_allclose(res.x, [0.0, 0.25, 1.0], atol=0.03)
+
+
+@pytest.mark.parametrize("minimize", [minimize_cma, minimize_bremermann])
+def test_analytic_checkpoint_resume_equals_uninterrupted(minimize, tmp_path):
+    f = bowl(np.array([0.3, 0.6, 0.2, 0.9]))
+    lo, hi = np.zeros(4), np.ones(4)
+    args = (np.full(4, 0.5), lo, hi, 200)
+    whole = minimize(f, *args, seed=5, progress=False)
+    calls = []
+
+    def flaky(X):
+        calls.append(1)
+        if len(calls) == 9:
+            raise KeyboardInterrupt
+        return f(X)
+
+    key = {"problem": "bowl"}
+    path = tmp_path / "state.pkl"
+    with pytest.raises(KeyboardInterrupt):
+        minimize(flaky, *args, seed=5, progress=False, checkpointer=Checkpointer(path, key, every=50))
+    assert path.exists()
+    resumed = minimize(f, *args, seed=5, progress=False, checkpointer=Checkpointer(path, key, every=50))
+    assert resumed.f == whole.f and np.array_equal(resumed.x, whole.x)
+    assert [h["best_score"] for h in resumed.history] == [h["best_score"] for h in whole.history]
+    with pytest.raises(CheckpointError, match="different problem"):
+        minimize(f, *args, seed=5, progress=False, checkpointer=Checkpointer(path, {"problem": "other"}))
+
+
+# ---------------- on the jump ----------------
+
+@pytest.fixture(scope="module")
+def start():
+    from jumpsim.optimize.startstate import start_state
+    return start_state(100.0)
+
+
+@pytest.mark.parametrize("optimizer", ["cma", "bremermann"])
+def test_optimizers_improve_the_apex_height(optimizer):
+    res = optimize(optimizer=optimizer, seed=0, budget=40, **FAST)
+    start_score = res.history[0]["best_score"]  # the starting pattern, evaluated first
+    assert res.history[0]["evaluations"] == 1
+    assert res.score < start_score
+    assert res.metrics["apex_bcm_height_m"] == pytest.approx(-res.score, abs=1e-12)
+    assert res.evaluations <= 40
+    assert res.provenance == {"objective": "max_height", "squat_percent": 100.0, "height_percent": 100.0,
+                              "optimizer": optimizer, "seed": 0, "evaluations": res.evaluations,
+                              "version": res.provenance["version"]}
+    lo, hi = Pattern.bounds()
+    v = res.pattern.vector()
+    assert (v >= lo).all() and (v <= hi).all()
+
+
+@pytest.mark.parametrize("optimizer", ["cma", "bremermann"])
+def test_seeds_reproduce_bit_identical_results(optimizer):
+    a = optimize(optimizer=optimizer, seed=7, budget=25, **FAST)
+    b = optimize(optimizer=optimizer, seed=7, budget=25, **FAST)
+    c = optimize(optimizer=optimizer, seed=8, budget=25, **FAST)
+    assert np.array_equal(a.pattern.vector(), b.pattern.vector()) and a.score == b.score
+    assert [h["best_score"] for h in a.history] == [h["best_score"] for h in b.history]
+    assert not np.array_equal(a.pattern.vector(), c.pattern.vector())
+
+
+def test_checkpoint_resume_gives_the_uninterrupted_result(tmp_path, monkeypatch):
+    whole = optimize(optimizer="cma", seed=2, budget=31, out=tmp_path / "whole.json", checkpoint_every=1, **FAST)
+    assert not checkpoint_path(tmp_path / "whole.json").exists()  # removed once the pattern is written
+    out = tmp_path / "p.json"
+    original = MaxHeight.evaluate
+    calls = []
+
+    def interrupted(self, X):
+        calls.append(1)
+        if len(calls) == 4:
+            raise KeyboardInterrupt
+        return original(self, X)
+
+    monkeypatch.setattr(MaxHeight, "evaluate", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        optimize(optimizer="cma", seed=2, budget=31, out=out, checkpoint_every=1, **FAST)
+    monkeypatch.setattr(MaxHeight, "evaluate", original)
+    ck = checkpoint_path(out)
+    assert ck.exists() and not out.exists()
+    assert pickle.loads(ck.read_bytes())["state"]["evaluations"] == 1 + 2 * 6
+    with pytest.raises(CheckpointError, match="seed"):
+        optimize(optimizer="cma", seed=3, budget=31, out=out, **FAST)
+    resumed = optimize(optimizer="cma", seed=2, budget=31, out=out, checkpoint_every=1, **FAST)
+    assert np.array_equal(resumed.pattern.vector(), whole.pattern.vector()) and resumed.score == whole.score
+    assert resumed.evaluations == whole.evaluations
+    assert json.loads(out.read_text()) == json.loads((tmp_path / "whole.json").read_text())
+    doc = json.loads(out.read_text())
+    assert Pattern.from_dict(doc).vector().tolist() == whole.pattern.vector().tolist()
+    assert doc["provenance"]["evaluations"] == whole.evaluations and not ck.exists()
+
+
+def test_unstable_simulations_score_badly_but_finitely(start, monkeypatch):
+    obj = MaxHeight(start, duration=SHORT)
+    good = Pattern.holding().vector()
+    from jumpsim.simulate import SimulationError
+    real = objectives_module.simulate_many
+
+    def flaky(patterns, *a, **k):  # the second pattern of any batch of 3 "goes unstable"
+        if len(patterns) == 3:
+            raise SimulationError("unstable", [1])
+        return real(patterns, *a, **k)
+
+    monkeypatch.setattr(objectives_module, "simulate_many", flaky)
+    scores = obj(np.array([good, good, good]))
+    assert scores[1] == UNSTABLE_SCORE_MAX and np.isfinite(scores).all()
+    assert scores[0] == scores[2] < scores[1]
+
+
+class FakeJump:
+    """A synthetic trajectory: the feet leave the ground at sample k with vertical BCM velocity v."""
+
+    def __init__(self, v, k=150, n=200, dt=0.001, activation=0.5, top=0.9):
+        self.time, self.timestep, self.gravity, self.body_weight_n = np.arange(n) * dt, dt, 9.81, 700.0
+        self.grf = np.zeros((n, 2, 3))
+        self.grf[:k if k is not None else n, :, 2] = 400.0
+        self.bcm_vel = np.zeros((n, 3))
+        self.bcm_pos = np.zeros((n, 3))
+        self.bcm_pos[:, 2] = np.linspace(0.7, top, n)
+        if k is not None:
+            self.bcm_vel[k, 2] = v
+        self.activation = np.full((n, 26), activation)
+
+
+def test_target_height_penalty_dominates_effort(start):
+    duration = 0.2
+    v = 2.5
+    flight = v ** 2 / (2 * 9.81)
+    on = TargetHeight(start, flight_height_m=flight, duration=duration)
+    e = on.score_trajectory(FakeJump(v))
+    # effort: force-weighted mean of a^2 (0.25) integrated from 0 to take-off (0.150 s)
+    assert e.effort == pytest.approx(0.25 * 0.150) and e.score == pytest.approx(e.effort) and e.took_off
+    assert on.feasible(e.score)
+    near = TargetHeight(start, flight_height_m=flight + 0.0009, duration=duration)
+    assert near.score_trajectory(FakeJump(v)).score == pytest.approx(e.effort)  # within 1 mm: no penalty
+    off = TargetHeight(start, flight_height_m=flight + 0.005, duration=duration)
+    lazy = off.score_trajectory(FakeJump(v, activation=0.01)).score
+    strong = off.score_trajectory(FakeJump(v, activation=1.0)).score
+    assert lazy > duration and not off.feasible(lazy)  # worse than any on-target pattern (effort < duration)
+    assert lazy == pytest.approx(duration + PENALTY_PER_M * (0.005 - TOLERANCE_M) + 0.15 * 1e-4)
+    assert strong - lazy < 1.0  # effort only breaks ties among violators; 1 mm more miss costs 1
+    # order of the infeasible: nearer flight heights, then take-off with no flight, then no take-off
+    # ordered by the BCM height reached, then unstable
+    scores = [off.score_trajectory(t).score for t in (FakeJump(v * 0.9), FakeJump(v * 0.5), FakeJump(-0.1),
+                                                      FakeJump(0, k=None, top=1.0), FakeJump(0, k=None, top=0.8))]
+    scores.append(off.score_trajectory(None).score)
+    assert scores == sorted(scores) and len(set(scores)) == len(scores) and np.isfinite(scores).all()
+    assert TargetHeight.from_percent(start, 50, 0.4, duration=duration).target == pytest.approx(0.2)
+
+
+def test_max_height_scores_are_finite_and_ordered(start):
+    obj = MaxHeight(start, duration=0.2)
+    jump = obj.score_trajectory(FakeJump(2.0, top=0.95))
+    ground = obj.score_trajectory(FakeJump(0, k=None, top=0.95))
+    lower = obj.score_trajectory(FakeJump(0, k=None, top=0.85))
+    unstable = obj.score_trajectory(None)
+    assert jump.score < ground.score < lower.score < unstable.score == UNSTABLE_SCORE_MAX
+    assert ground.score == pytest.approx(-0.95)
+
+
+def test_effort_of_a_simulated_pattern(start):
+    example = optimize.__globals__["_example_pattern"]()
+    e = TargetHeight(start, flight_height_m=0.3, duration=SHORT).evaluate(example.vector()[None])[0]
+    assert 0 < e.effort < SHORT and np.isfinite(e.score)
+
+
+def test_target_height_run_writes_pattern_with_provenance(tmp_path):
+    out = tmp_path / "sub.json"
+    res = optimize(height_percent=60, optimizer="bremermann", seed=1, budget=20, max_height_m=0.02,
+                   out=out, **FAST)
+    assert res.target_flight_height_m == pytest.approx(0.012)
+    assert res.effort is not None and res.effort > 0
+    doc = json.loads(out.read_text())
+    assert doc["provenance"]["objective"] == "target_height" and doc["provenance"]["height_percent"] == 60.0
+    Pattern.from_dict(doc)
+
+
+def test_target_height_without_a_known_maximum_optimizes_it_first(tmp_path):
+    out = tmp_path / "sub.json"
+    res = optimize(height_percent=80, optimizer="cma", seed=0, budget=13, out=out, **FAST)
+    stage = json.loads((tmp_path / "sub.json.max_height.json").read_text())
+    assert stage["provenance"]["objective"] == "max_height"
+    assert res.provenance["objective"] == "target_height" and res.target_flight_height_m is not None
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"squat_percent": 79}, r"squat_percent = 79: out of range, allowed \[80, 130\]"),
+    ({"squat_percent": 131.5}, r"squat_percent = 131.5: out of range, allowed \[80, 130\]"),
+    ({"squat_percent": "100"}, r"squat_percent = '100': must be a number in \[80, 130\]"),
+    ({"height_percent": 49}, r"height_percent = 49: out of range, allowed \[50, 100\]"),
+    ({"height_percent": 100.5}, r"height_percent = 100.5: out of range, allowed \[50, 100\]"),
+    ({"height_percent": float("nan")}, r"height_percent = nan: must be a number"),
+    ({"optimizer": "nelder-mead"}, r"optimizer = 'nelder-mead': allowed cma \| bremermann"),
+    ({"budget": 0}, r"budget = 0: must be a positive integer"),
+    ({"budget": 10.5}, r"budget = 10.5: must be a positive integer"),
+    ({"budget": True}, r"budget = True: must be a positive integer"),
+    ({"seed": -1}, r"seed = -1: must be an integer"),
+    ({"max_height_m": -0.1}, r"max_height_m = -0.1: out of range"),
+    ({"out": "/nonexistent-dir/p.json"}, r"does not exist"),
+])
+def test_bad_inputs_raise_clear_errors(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        optimize(progress=False, **kwargs)
