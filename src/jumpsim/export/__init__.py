@@ -1,7 +1,20 @@
 """What people take away from a jump: files written from a Trajectory.
 
     from jumpsim.export import write_outputs
-    paths = write_outputs(traj, out_dir, formats={"npz"}, metrics=m.to_dict())
+    paths = write_outputs(traj, out_dir, formats={"bvh", "glb"}, metrics=m.to_dict(), fps=120)
+
+Formats (FORMATS) and the files each writes into out_dir:
+    npz    trajectory.npz                    every array of the Trajectory
+    bvh    jump.bvh                          skeleton animation (Y up, cm, Z-X-Y Euler), see export.bvh
+    glb    jump.glb                          glTF 2.0 binary, node per segment, see export.gltf
+    mot    coordinates.mot, grf.mot, grf_external_loads.xml   OpenSim (gait2392 names), see export.opensim
+    csv    coordinates.csv, bcm.csv, grf.csv, muscles.csv     tables with units, see export.tables
+    mp4    jump.mp4                          real-time video, side view
+    gif    jump.gif                          real-time animation (half size)
+    png    filmstrip.png                     frames every 25 ms
+    plots  joint_angles, grf, segment_power, muscles, bcm (.png and .svg)
+plus summary.json (the metrics, when given) and, when mp4, gif, png and plots are all chosen,
+report.html with all of them embedded. Animation files sample the jump at fps (120 Hz by default).
 
 Every file is written atomically (to a temporary name, then renamed), so an interrupted run never
 leaves a half-written file under its final name.
@@ -17,7 +30,8 @@ import numpy as np
 
 from jumpsim.simulate import Trajectory
 
-FORMATS = ("npz",)
+FORMATS = ("npz", "bvh", "glb", "mot", "csv", "mp4", "gif", "png", "plots")
+REPORT_FORMATS = {"mp4", "gif", "png", "plots"}
 
 
 class ExportError(ValueError):
@@ -38,10 +52,14 @@ def parse_formats(text: str | None) -> set[str]:
 def atomic_write(path: Path, write) -> Path:
     """Calls write(tmp_path) and renames the result to path."""
     path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    # the temporary name keeps the suffix: writers such as ffmpeg pick the container from it
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=path.suffix, dir=path.parent)
     os.close(fd)
     try:
         write(Path(tmp))
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)   # mkstemp makes 0600; the final file gets the usual mode
         os.replace(tmp, path)
     finally:
         if os.path.exists(tmp):
@@ -60,17 +78,108 @@ def _prepare(out_dir: Path) -> Path:
     return out
 
 
-def write_outputs(traj: Trajectory, out_dir, formats: set[str] | None = None, metrics: dict | None = None) -> dict[str, Path]:
-    """Writes the chosen formats and summary.json (the metrics) into out_dir."""
+def write_outputs(traj: Trajectory, out_dir, formats: set[str] | None = None, metrics: dict | None = None,
+                  fps: float = 120.0, progress: bool = True, *, video_fps: float | None = None,
+                  gif_fps: float | None = None, size: tuple[int, int] | None = None,
+                  filmstrip_dt: float | None = None, model=None) -> dict:
+    """Writes the chosen formats and summary.json (the metrics) into out_dir; returns the paths by format
+    ("plots" maps plot names to their PNG and SVG). fps: the animation rate of bvh and glb.
+    video_fps / gif_fps / size (width, height) / filmstrip_dt: rendering settings (defaults in
+    export.render: 50 fps, 25 fps, 960x720, 25 ms)."""
+    formats = set(FORMATS) if formats is None else set(formats)
+    unknown = sorted(formats - set(FORMATS))
+    if unknown:
+        raise ExportError(f"unknown format {unknown[0]!r}; allowed: {','.join(FORMATS)}")
+    if isinstance(fps, bool) or not isinstance(fps, (int, float)) or not np.isfinite(fps) or not 0 < fps <= 1000:
+        raise ExportError(f"--fps {fps!r}: must be a frame rate in (0, 1000] Hz")
     out = _prepare(out_dir)
-    formats = set(FORMATS) if formats is None else formats
-    paths = {}
+    paths: dict = {}
     if "npz" in formats:
         def npz(tmp):
             with open(tmp, "wb") as f:
                 np.savez_compressed(f, **traj.arrays())
         paths["npz"] = atomic_write(out / "trajectory.npz", npz)
+    if formats - {"npz"}:
+        from jumpsim.model import build
+        model = model or build()
+    if formats & {"bvh", "glb"}:
+        from jumpsim.export.motion import Motion
+        motion = Motion.from_trajectory(traj, fps, model)
+        if "bvh" in formats:
+            from jumpsim.export.bvh import bvh_text
+            text = bvh_text(motion, model)
+            paths["bvh"] = atomic_write(out / "jump.bvh", lambda tmp: tmp.write_text(text))
+        if "glb" in formats:
+            from jumpsim.export.gltf import write_glb
+            paths["glb"] = atomic_write(out / "jump.glb", lambda tmp: write_glb(tmp, motion, model))
+    if "mot" in formats:
+        from jumpsim.export import opensim
+        paths["mot"] = atomic_write(out / "coordinates.mot",
+                                    lambda tmp: tmp.write_text(opensim.motion_text(traj, model)))
+        paths["grf_mot"] = atomic_write(out / "grf.mot", lambda tmp: tmp.write_text(opensim.grf_text(traj)))
+        paths["external_loads"] = atomic_write(out / "grf_external_loads.xml",
+                                               lambda tmp: tmp.write_text(opensim.external_loads_xml("grf.mot")))
+    if "csv" in formats:
+        from jumpsim.export.tables import tables, write_csv
+        paths["csv"] = {name: atomic_write(out / f"{name}.csv", lambda tmp, c=cols, v=vals: write_csv(tmp, c, v))
+                        for name, (cols, vals) in tables(traj, model).items()}
+    if formats & {"mp4", "gif", "png"}:
+        paths.update(_write_pictures(traj, model, out, formats, progress, video_fps, gif_fps, size, filmstrip_dt))
+    if "plots" in formats:
+        from jumpsim.export.plots import plot_all
+        paths["plots"] = plot_all(traj, model, out, atomic_write)
     if metrics is not None:
         paths["summary"] = atomic_write(out / "summary.json",
                                         lambda tmp: tmp.write_text(json.dumps(metrics, indent=2) + "\n"))
+    if REPORT_FORMATS <= formats:
+        from jumpsim.export.report import report_html
+        text = report_html(paths, metrics)
+        paths["report"] = atomic_write(out / "report.html", lambda tmp: tmp.write_text(text))
     return paths
+
+
+def _write_pictures(traj, model, out, formats, progress, video_fps, gif_fps, size, filmstrip_dt) -> dict:
+    from jumpsim.export import render
+    video_fps = video_fps or render.DEFAULT_VIDEO_FPS
+    gif_fps = gif_fps or render.DEFAULT_GIF_FPS
+    width, height = size or render.DEFAULT_SIZE
+    dt = filmstrip_dt or render.DEFAULT_FILMSTRIP_DT
+    duration = float(traj.time[-1] - traj.time[0])
+    wanted = {}
+    if "mp4" in formats:
+        wanted["mp4"] = render.sample_times(duration, video_fps)
+    if "gif" in formats:
+        wanted["gif"] = render.sample_times(duration, gif_fps)
+    if "png" in formats:
+        wanted["png"] = render.filmstrip_times(duration, dt)
+    # every distinct time is rendered once (the GIF's and the filmstrip's frames are often the video's)
+    keys = sorted({round(float(t), 6) for ts in wanted.values() for t in ts})
+    with render.JumpRenderer(model, width, height) as r:
+        frames = render.render_frames(traj, model, np.array(keys), width, height, progress, renderer=r)
+    index = {k: i for i, k in enumerate(keys)}
+    pick = lambda ts: frames[[index[round(float(t), 6)] for t in ts]]  # noqa: E731
+    paths = {}
+    if "mp4" in wanted:
+        paths["mp4"] = atomic_write(out / "jump.mp4", lambda tmp: render.write_mp4(tmp, pick(wanted["mp4"]), video_fps))
+    if "gif" in wanted:
+        small = pick(wanted["gif"])[:, ::2, ::2]
+        paths["gif"] = atomic_write(out / "jump.gif", lambda tmp: render.write_gif(tmp, small, gif_fps))
+    if "png" in wanted:
+        img = render.filmstrip_image(pick(wanted["png"]), wanted["png"], title=f"every {1000 * dt:.0f} ms")
+        paths["png"] = atomic_write(out / "filmstrip.png", lambda tmp: render.write_png(tmp, img))
+    return paths
+
+
+def write_comparison_filmstrip(trajs: list[Trajectory], labels: list[str], path, dt: float | None = None,
+                               size: tuple[int, int] = (480, 360), progress: bool = True, model=None) -> Path:
+    """The side-by-side filmstrip of two jumps (one row each, frames at the same times) as a PNG."""
+    from jumpsim.export import render
+    from jumpsim.model import build
+    if len(trajs) != len(labels) or len(trajs) < 2:
+        raise ExportError(f"a comparison needs two or more jumps with one label each, got "
+                          f"{len(trajs)} jumps and {len(labels)} labels")
+    path = Path(path)
+    _prepare(path.parent)
+    img = render.comparison_filmstrip(trajs, labels, model or build(), dt or render.DEFAULT_FILMSTRIP_DT,
+                                      size[0], size[1], progress)
+    return atomic_write(path, lambda tmp: render.write_png(tmp, img))

@@ -1,0 +1,145 @@
+"""OpenSim files: a motion (.mot) of gait2392's generalized coordinates and the ground reaction
+forces (.mot) in OpenSim's external-loads layout, with an ExternalLoads .xml that applies them.
+
+Coordinates: the leg DOFs carry gait2392's names, axes and signs (our hinge angles are its coordinate
+values); pelvis_tilt/list/rotation are the body-fixed Z-X-Y Euler angles of the pelvis in OpenSim's
+ground, pelvis_tx/ty/tz the pelvis origin in ground; gait2392's lumbar joint is locked at 0. Angles in
+degrees. Ground frame: X anterior, Y up, Z right (MuJoCo (x, y, z) -> OpenSim (x, z, -y)).
+
+GRF columns per foot (prefix r_ / l_): ground_force_vx vy vz (N), ground_force_px py pz (the centre of
+pressure, m), ground_torque_x y z (N m, the free moment: not modelled, 0). All in ground. During
+flight force and point are 0.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import mujoco
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from jumpsim.export.motion import MJ_TO_YUP
+from jumpsim.model import LEG_DOFS
+from jumpsim.simulate import Trajectory
+
+PELVIS = ("pelvis_tilt", "pelvis_list", "pelvis_rotation", "pelvis_tx", "pelvis_ty", "pelvis_tz")
+LUMBAR = ("lumbar_extension", "lumbar_bending", "lumbar_rotation")
+GRF_SUFFIXES = ("ground_force_vx", "ground_force_vy", "ground_force_vz",
+                "ground_force_px", "ground_force_py", "ground_force_pz")
+TORQUE_SUFFIXES = ("ground_torque_x", "ground_torque_y", "ground_torque_z")
+FOOT_BODIES = {"l": "calcn_l", "r": "calcn_r"}
+
+
+def pelvis_coordinates(qpos: np.ndarray) -> np.ndarray:
+    """(n, 6): tilt, list, rotation (rad) and tx, ty, tz (m) from the free joint."""
+    C = MJ_TO_YUP
+    quat = qpos[:, 3:7]
+    rot = Rotation.from_quat(quat[:, [1, 2, 3, 0]]).as_matrix()           # scipy: x, y, z, w
+    r_os = np.einsum("ij,kjl,ml->kim", C, rot, C)
+    euler = Rotation.from_matrix(r_os).as_euler("ZXY")                    # intrinsic Z, X, Y
+    return np.hstack([np.unwrap(euler, axis=0), qpos[:, 0:3] @ C.T])
+
+
+def coordinate_table(traj: Trajectory, model: mujoco.MjModel) -> tuple[list[str], np.ndarray, list[bool]]:
+    """gait2392 coordinate names, values (n, k) in rad or m, and which columns are angles."""
+    names = list(PELVIS)
+    cols = [pelvis_coordinates(traj.qpos)]
+    angle = [True, True, True, False, False, False]
+    for side in ("r", "l"):
+        for dof in LEG_DOFS:
+            j = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, f"{dof}_{side}")
+            names.append(f"{dof}_{side}")
+            cols.append(traj.qpos[:, model.jnt_qposadr[j]][:, None])
+            angle.append(True)
+    names += list(LUMBAR)
+    cols.append(np.zeros((len(traj.time), 3)))
+    angle += [True] * 3
+    return names, np.hstack(cols), angle
+
+
+def _sto_text(name: str, labels: list[str], values: np.ndarray, in_degrees: bool, notes: list[str]) -> str:
+    head = [name, "version=1", f"nRows={values.shape[0]}", f"nColumns={values.shape[1]}",
+            f"inDegrees={'yes' if in_degrees else 'no'}", ""] + notes + ["", "endheader", "\t".join(labels)]
+    rows = ["\t".join(f"{x:.10g}" for x in row) for row in values]
+    return "\n".join(head + rows) + "\n"
+
+
+def motion_text(traj: Trajectory, model: mujoco.MjModel) -> str:
+    names, values, angle = coordinate_table(traj, model)
+    values = values.copy()
+    values[:, angle] = np.degrees(values[:, angle])
+    table = np.hstack([traj.time[:, None], values])
+    return _sto_text("jumpsim_coordinates", ["time"] + names, table, True,
+                     ["Generalized coordinates of gait2392 (OpenSim 3DGaitModel2392) from a jumpsim simulation.",
+                      "Units are S.I. units (second, meters, Newtons, ...)",
+                      "Angles are in degrees. Lumbar joint locked at 0."])
+
+
+def grf_labels() -> list[str]:
+    labels = ["time"]
+    for side in ("r", "l"):
+        labels += [f"{side}_{s}" for s in GRF_SUFFIXES]
+    for side in ("r", "l"):
+        labels += [f"{side}_{s}" for s in TORQUE_SUFFIXES]
+    return labels
+
+
+def grf_values(traj: Trajectory) -> np.ndarray:
+    C = MJ_TO_YUP
+    cols = [traj.time[:, None]]
+    for side in (1, 0):    # right, then left (trajectory order is left, right)
+        force = traj.grf[:, side] @ C.T
+        loaded = np.abs(traj.grf[:, side, 2]) > 0
+        point = np.where(loaded[:, None], np.nan_to_num(traj.cop[:, side]) @ C.T, 0.0)
+        cols += [force, point]
+    cols.append(np.zeros((len(traj.time), 6)))
+    return np.hstack(cols)
+
+
+def grf_text(traj: Trajectory) -> str:
+    return _sto_text("jumpsim_grf", grf_labels(), grf_values(traj), False,
+                     ["Ground reaction force per foot (r_, l_) in OpenSim ground (X anterior, Y up, Z right):",
+                      "force N, point = centre of pressure m, torque = free moment N m (not modelled: 0)."])
+
+
+def external_loads_xml(grf_file: str) -> str:
+    forces = []
+    for side in ("r", "l"):
+        forces.append(f"""      <ExternalForce name="grf_{side}">
+        <applied_to_body>{FOOT_BODIES[side]}</applied_to_body>
+        <force_expressed_in_body>ground</force_expressed_in_body>
+        <point_expressed_in_body>ground</point_expressed_in_body>
+        <force_identifier>{side}_ground_force_v</force_identifier>
+        <point_identifier>{side}_ground_force_p</point_identifier>
+        <torque_identifier>{side}_ground_torque_</torque_identifier>
+        <data_source_name>Unassigned</data_source_name>
+      </ExternalForce>""")
+    body = "\n".join(forces)
+    return f"""<?xml version="1.0" encoding="UTF-8" ?>
+<OpenSimDocument Version="40000">
+  <ExternalLoads name="jumpsim_grf">
+    <objects>
+{body}
+    </objects>
+    <groups />
+    <datafile>{grf_file}</datafile>
+  </ExternalLoads>
+</OpenSimDocument>
+"""
+
+
+def read_sto(path: Path) -> tuple[dict[str, str], list[str], np.ndarray]:
+    """An exact reader of the .mot/.sto format written here: header key=value pairs, labels, values."""
+    lines = Path(path).read_text().splitlines()
+    end = lines.index("endheader")
+    header = {"name": lines[0]}
+    for line in lines[1:end]:
+        if "=" in line:
+            k, v = line.split("=", 1)
+            header[k.strip()] = v.strip()
+    labels = lines[end + 1].split("\t")
+    values = np.array([[float(x) for x in line.split("\t")] for line in lines[end + 2:] if line.strip()])
+    if values.shape != (int(header["nRows"]), int(header["nColumns"])) or len(labels) != values.shape[1]:
+        raise ValueError(f"{path}: header says {header['nRows']}x{header['nColumns']}, "
+                         f"found {values.shape} with {len(labels)} labels")
+    return header, labels, values

@@ -1,0 +1,171 @@
+"""Plots of a jump (matplotlib, each as PNG and SVG): joint angles, vertical GRF in body weights vs
+time and vs BCM height, segmental power vs relative ground-contact time (the paper's figure 3), the
+13 muscle groups' excitation, activation and force, BCM height and vertical velocity. Take-off is
+marked on every time axis.
+
+segment_power(traj, model) lives here until the trajectory carries its own: the rate of change of
+each segment group's mechanical energy (translational and rotational kinetic plus potential), from
+MuJoCo's forward kinematics and velocities at every step.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+matplotlib.rcParams["svg.fonttype"] = "none"   # SVG text stays text (searchable, editable)
+import matplotlib.pyplot as plt  # noqa: E402
+import mujoco  # noqa: E402
+import numpy as np  # noqa: E402
+
+from jumpsim.metrics import takeoff_index  # noqa: E402
+from jumpsim.model import GROUPS, SIDES  # noqa: E402
+from jumpsim.simulate import Trajectory  # noqa: E402
+
+SEGMENT_GROUPS = {"HAT": ("HAT",), "thighs": ("thigh_l", "thigh_r"), "shanks": ("shank_l", "shank_r"),
+                  "feet": ("foot_l", "foot_r", "toes_l", "toes_r")}
+PLOTS = ("joint_angles", "grf", "segment_power", "muscles", "bcm")
+
+
+def segment_energy(traj: Trajectory, model: mujoco.MjModel) -> dict[str, np.ndarray]:
+    """Mechanical energy (J) of every body, per step: 1/2 m v_com^2 + 1/2 w^T I w + m g z_com."""
+    data = mujoco.MjData(model)
+    g = traj.gravity
+    n = len(traj.time)
+    energy = np.zeros((n, model.nbody))
+    vel = np.zeros(6)
+    for k in range(n):
+        data.qpos[:] = traj.qpos[k]
+        data.qvel[:] = traj.qvel[k]
+        mujoco.mj_kinematics(model, data)
+        mujoco.mj_comPos(model, data)
+        mujoco.mj_comVel(model, data)
+        for b in range(1, model.nbody):
+            mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_BODY, b, vel, 0)  # at the COM, world axes
+            w, v = vel[:3], vel[3:]
+            rot = data.ximat[b].reshape(3, 3)
+            i_world = rot @ np.diag(model.body_inertia[b]) @ rot.T
+            m = model.body_mass[b]
+            energy[k, b] = 0.5 * m * v @ v + 0.5 * w @ i_world @ w + m * g * data.xipos[b, 2]
+    names = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, b) for b in range(model.nbody)]
+    return {names[b]: energy[:, b] for b in range(1, model.nbody)}
+
+
+def segment_power(traj: Trajectory, model: mujoco.MjModel) -> dict[str, np.ndarray]:
+    """Power (W) per segment group (HAT, thighs, shanks, feet incl. toes): d/dt of its mechanical energy."""
+    e = segment_energy(traj, model)
+    return {grp: np.gradient(sum(e[b] for b in bodies), traj.time) for grp, bodies in SEGMENT_GROUPS.items()}
+
+
+def _takeoff(ax, t_off, label=True) -> None:
+    if t_off is not None:
+        ax.axvline(t_off, color="k", ls="--", lw=1)
+        if label:
+            ax.annotate("take-off", (t_off, 1.0), xycoords=("data", "axes fraction"), xytext=(3, -12),
+                        textcoords="offset points", fontsize=8)
+
+
+def _save(fig, out_dir: Path, name: str, writer) -> list[Path]:
+    paths = []
+    fig.tight_layout()
+    for ext in ("png", "svg"):
+        p = Path(out_dir) / f"{name}.{ext}"
+        writer(p, lambda tmp, ext=ext: fig.savefig(tmp, format=ext, dpi=110))
+        paths.append(p)
+    plt.close(fig)
+    return paths
+
+
+def _joint(traj, model, name):
+    j = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)
+    return np.degrees(traj.qpos[:, model.jnt_qposadr[j]])
+
+
+def plot_all(traj: Trajectory, model: mujoco.MjModel, out_dir: Path, writer, power=None) -> dict[str, list[Path]]:
+    """Writes every plot as PNG and SVG through writer(path, fn(tmp_path)); returns the paths by plot."""
+    t = traj.time
+    k_off = takeoff_index(traj)
+    t_off = float(t[k_off]) if k_off is not None else None
+    out = {}
+
+    fig, axes = plt.subplots(1, 3, figsize=(12, 3.8), sharex=True)
+    for ax, (dof, title) in zip(axes, (("hip_flexion", "Hip flexion"), ("knee_angle", "Knee angle"),
+                                       ("ankle_angle", "Ankle angle"))):
+        for s, style in zip(SIDES, ("-", "--")):
+            ax.plot(t, _joint(traj, model, f"{dof}_{s}"), style, label=f"{'left' if s == 'l' else 'right'}")
+        ax.set(title=f"{title} (gait2392 sign)", xlabel="time [s]", ylabel="angle [deg]")
+        _takeoff(ax, t_off)
+        ax.legend(fontsize=8)
+    fig.suptitle("Joint angles")
+    out["joint_angles"] = _save(fig, out_dir, "joint_angles", writer)
+
+    bw = traj.body_weight_n
+    fz = traj.grf[:, :, 2] / bw
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4))
+    a1.plot(t, fz.sum(1), "k", label="total")
+    a1.plot(t, fz[:, 0], label="left")
+    a1.plot(t, fz[:, 1], "--", label="right")
+    a1.set(title="Vertical ground reaction force", xlabel="time [s]", ylabel="vertical GRF [body weights]")
+    _takeoff(a1, t_off)
+    a1.legend(fontsize=8)
+    end = (k_off + 1) if k_off is not None else len(t)
+    a2.plot(traj.bcm_pos[:end, 2], fz[:end].sum(1), "k")
+    if k_off is not None:
+        a2.plot(traj.bcm_pos[k_off, 2], fz[k_off].sum(), "ro", label="take-off")
+        a2.legend(fontsize=8)
+    a2.set(title="Vertical GRF vs BCM height (ground contact)", xlabel="BCM height [m]",
+           ylabel="vertical GRF [body weights]")
+    out["grf"] = _save(fig, out_dir, "grf", writer)
+
+    power = power if power is not None else segment_power(traj, model)
+    z = traj.bcm_pos[:, 2]
+    moved = np.nonzero(np.abs(z - z[0]) > 0.001)[0]
+    k0 = int(moved[0]) if moved.size else 0
+    k1 = k_off if k_off is not None else len(t) - 1
+    rel = (t[k0:k1 + 1] - t[k0]) / max(t[k1] - t[k0], 1e-9) * 100
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    for grp, p in power.items():
+        ax.plot(rel, p[k0:k1 + 1] / 1000, label=grp)
+    ax.axhline(0, color="0.6", lw=0.8)
+    ax.axvline(100, color="k", ls="--", lw=1)
+    ax.set(title="Segmental power (rate of change of segment energy)",
+           xlabel="ground-contact time [% from movement onset to take-off]", ylabel="power [kW]",
+           xlim=(0, 100))
+    ax.legend(fontsize=8)
+    out["segment_power"] = _save(fig, out_dir, "segment_power", writer)
+
+    right = len(GROUPS)  # right-leg columns (the legs are alike in a symmetric jump)
+    fig, axes = plt.subplots(4, 4, figsize=(14, 11), sharex=True)
+    for i, g in enumerate(GROUPS):
+        ax = axes.flat[i]
+        ax.plot(t, traj.excitation[:, right + i], color="0.5", label="excitation")
+        ax.plot(t, traj.activation[:, right + i], color="tab:red", label="activation")
+        ax.set(ylim=(-0.02, 1.05), title=g, ylabel="excitation, activation [-]")
+        tw = ax.twinx()
+        tw.plot(t, traj.muscle_force[:, right + i] / 1000, color="tab:blue", label="force")
+        tw.set_ylabel("force [kN]", color="tab:blue")
+        _takeoff(ax, t_off, label=(i == 0))
+        if i == 0:
+            lines = ax.get_lines()[:2] + tw.get_lines()
+            ax.legend(lines, [ln.get_label() for ln in lines], fontsize=7, loc="center left")
+    for ax in axes.flat[len(GROUPS):]:
+        ax.axis("off")
+    for ax in axes[-1]:
+        ax.set_xlabel("time [s]")
+    for ax in axes.flat[len(GROUPS) - 4:len(GROUPS)]:
+        ax.set_xlabel("time [s]")
+        ax.xaxis.set_tick_params(labelbottom=True)
+    fig.suptitle("Muscle groups (right leg): excitation, activation and tendon force")
+    out["muscles"] = _save(fig, out_dir, "muscles", writer)
+
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
+    a1.plot(t, traj.bcm_pos[:, 2], "k")
+    a1.set(title="Body centre of mass", ylabel="BCM height [m]")
+    a2.plot(t, traj.bcm_vel[:, 2], "k")
+    a2.axhline(0, color="0.6", lw=0.8)
+    a2.set(xlabel="time [s]", ylabel="BCM vertical velocity [m/s]")
+    _takeoff(a1, t_off)
+    _takeoff(a2, t_off, label=False)
+    out["bcm"] = _save(fig, out_dir, "bcm", writer)
+    return out
