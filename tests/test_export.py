@@ -424,3 +424,28 @@ def test_bad_formats_and_out_dir_raise_export_error(tmp_path, run):
         write_outputs(run["traj"], blocker / "sub", {"npz"})
     with pytest.raises(ExportError, match="fps"):
         write_outputs(run["traj"], tmp_path, {"bvh"}, fps=0)
+
+
+def test_cli_bad_formats_exit_status_2(tmp_path, capsys):
+    from jumpsim.cli import main
+    assert main(["simulate", "--formats", "bvh,mpeg", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert "mpeg" in err and "allowed: npz,bvh,glb,mot,csv,mp4,gif,png,plots" in err
+
+
+def test_motion_samples_at_the_animation_rate(run, tmp_path):
+    from jumpsim.export.motion import Motion
+    traj, model = run["traj"], run["model"]
+    mo = Motion.from_trajectory(traj, fps=40, model=model)
+    duration = float(traj.time[-1] - traj.time[0])
+    assert len(mo) == int(duration * 40 + 1e-6) + 1
+    np.testing.assert_allclose(mo.time, np.arange(len(mo)) / 40, atol=1e-12)
+    for k in (0, 7, len(mo) - 1):                  # 25 ms frames are whole simulation steps
+        step = int(round(mo.time[k] / traj.timestep))
+        np.testing.assert_allclose(mo.qpos[k], traj.qpos[step], atol=1e-12)
+        d = _kinematics(model, traj.qpos[step])
+        np.testing.assert_allclose(mo.xpos[k], d.xpos, atol=1e-12)
+    paths = write_outputs(traj, tmp_path, {"bvh", "glb"}, None, fps=30, progress=False)
+    text = paths["bvh"].read_text()
+    assert "Frame Time: 0.03333333" in text
+    assert f"Frames: {int(duration * 30 + 1e-6) + 1}" in text
