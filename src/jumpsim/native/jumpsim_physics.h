@@ -49,9 +49,9 @@ static inline double js_tendon_force_rel(double l_see, double l_slack) {
   return e > 0.0 ? e * e : 0.0;
 }
 
-/* Pennation at constant thickness: L_CE sin(alpha) = L_opt sin(alpha_opt). cos(alpha). */
-static inline double js_cos_pennation(double l_ce, double l_opt, double pen_opt) {
-  double h = l_opt * sin(pen_opt) / l_ce;
+/* Pennation at constant thickness: L_CE sin(alpha) = L_opt sin(alpha_opt) = thickness. cos(alpha). */
+static inline double js_cos_pennation(double l_ce, double thickness) {
+  double h = thickness / l_ce;
   return h < 1.0 ? sqrt(1.0 - h * h) : 0.0;
 }
 
@@ -82,21 +82,28 @@ static inline double js_fiber_velocity_rel(double f, double q, double x) {
   return 9.0 * b_ecc + slope * (f - f_lin);
 }
 
-/* Muscle parameters, one record per muscle: [P] Table 1 plus the path's length offset. */
+/* Muscle parameters, one record per muscle: [P] Table 1, and the constant fibre thickness. */
 typedef struct {
   double f_max, pen_opt, l_opt, l_slack;
+  double thickness; /* L_opt sin(alpha_opt) */
 } js_muscle;
+
+/* A muscle record from (F_max, pennation at L_opt, L_opt, L_slack). */
+static inline js_muscle js_make_muscle(const double p[4]) {
+  js_muscle mp = {p[0], p[1], p[2], p[3], p[2] * sin(p[1])};
+  return mp;
+}
 
 /* Tendon force (N) for a muscle-tendon length and CE length. */
 static inline double js_tendon_force(const js_muscle* mp, double l_mtu, double l_ce) {
-  double cosp = js_cos_pennation(l_ce, mp->l_opt, mp->pen_opt);
+  double cosp = js_cos_pennation(l_ce, mp->thickness);
   return mp->f_max * js_tendon_force_rel(l_mtu - l_ce * cosp, mp->l_slack);
 }
 
 /* CE lengthening rate dL_CE/dt (m/s) from the force balance F_SEE = (F_CE + F_PEE) cos(alpha). */
 static inline double js_fiber_rate(const js_muscle* mp, double l_mtu, double l_ce, double q) {
   double x = l_ce / mp->l_opt;
-  double cosp = js_cos_pennation(l_ce, mp->l_opt, mp->pen_opt);
+  double cosp = js_cos_pennation(l_ce, mp->thickness);
   double f_see = js_tendon_force_rel(l_mtu - l_ce * cosp, mp->l_slack);
   double f_ce = (cosp > 1e-6 ? f_see / cosp : f_see) - js_pee_force_rel(x);
   if (f_ce < 0.0) f_ce = 0.0;

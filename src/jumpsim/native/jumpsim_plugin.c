@@ -48,8 +48,10 @@ typedef struct {
   int leg_qadr[2][JS_NLEG];
   int leg_dadr[2][JS_NLEG];
   int ngroup;
-  int* term_start; /* ngroup + 1 */
-  unsigned char* expo; /* nterm x JS_NLEG */
+  int* term_start;     /* ngroup + 1 */
+  unsigned char* nvar; /* per term: number of angles with a nonzero exponent */
+  unsigned char* var;  /* per term: those angles (JS_NLEG slots) */
+  unsigned char* expo; /* per term: their exponents (JS_NLEG slots) */
   double* coef;
   js_contact contact;
   int ncon;
@@ -63,6 +65,8 @@ typedef struct {
   double* force;
   double* con_fz;
   double* con_v; /* ncon x 2, tangential velocity */
+  double* con_wrench; /* ncon x 6, force and moment about the body COM */
+  int* con_first;     /* 1 for the first contact point of each body, else -1 */
   double grf[2][6];
 } js_body;
 
@@ -76,8 +80,8 @@ static int js_numeric(const mjModel* m, const char* name, const double** data) {
 static void js_free(js_body* b) {
   if (!b) return;
   free(b->mus); free(b->group); free(b->side); free(b->offset); free(b->act_id); free(b->act_adr);
-  free(b->term_start); free(b->expo); free(b->coef); free(b->con_site); free(b->con_body);
-  free(b->con_side); free(b->l_mtu); free(b->dl_dq); free(b->force); free(b->con_fz); free(b->con_v);
+  free(b->term_start); free(b->nvar); free(b->var); free(b->expo); free(b->coef); free(b->con_site); free(b->con_body);
+  free(b->con_side); free(b->l_mtu); free(b->dl_dq); free(b->force); free(b->con_fz); free(b->con_v); free(b->con_wrench); free(b->con_first);
   free(b);
 }
 
@@ -126,6 +130,8 @@ static js_body* js_create(const mjModel* m, int instance) {
     js_free(b);
     return NULL;
   }
+  b->nvar = calloc(nterm, 1);
+  b->var = calloc(nterm * JS_NLEG, 1);
   b->expo = calloc(nterm * JS_NLEG, 1);
   b->coef = calloc(nterm, sizeof(double));
   pos = 1;
@@ -139,7 +145,11 @@ static js_body* js_create(const mjModel* m, int instance) {
           js_free(b);
           return NULL;
         }
-        b->expo[t * JS_NLEG + j] = (unsigned char)e;
+        if (e) {
+          b->var[t * JS_NLEG + b->nvar[t]] = (unsigned char)j;
+          b->expo[t * JS_NLEG + b->nvar[t]] = (unsigned char)e;
+          b->nvar[t]++;
+        }
       }
       b->coef[t] = pd[pos++];
     }
@@ -174,10 +184,7 @@ static js_body* js_create(const mjModel* m, int instance) {
     const double* r = md + 7 * i;
     b->group[i] = (int)r[0];
     b->side[i] = (int)r[1];
-    b->mus[i].f_max = r[2];
-    b->mus[i].pen_opt = r[3];
-    b->mus[i].l_opt = r[4];
-    b->mus[i].l_slack = r[5];
+    b->mus[i] = js_make_muscle(r + 2);
     b->offset[i] = r[6];
     if (b->group[i] < 0 || b->group[i] >= b->ngroup || (b->side[i] != 0 && b->side[i] != 1)) {
       mju_warning("jumpsim.body: muscle %d has a bad group or side", i);
@@ -247,10 +254,20 @@ static js_body* js_create(const mjModel* m, int instance) {
   b->force = calloc(b->nmus, sizeof(double));
   b->con_fz = calloc(b->ncon, sizeof(double));
   b->con_v = calloc(2 * b->ncon, sizeof(double));
+  b->con_wrench = calloc(6 * b->ncon, sizeof(double));
+  b->con_first = calloc(b->ncon, sizeof(int));
+  for (int c = 0; c < b->ncon; c++) {
+    b->con_first[c] = 1;
+    for (int k = 0; k < c; k++) {
+      if (b->con_body[k] == b->con_body[c]) b->con_first[c] = -1;
+    }
+  }
   return b;
 }
 
-/* Muscle-tendon lengths and dL/dq of every muscle from its group's polynomial in the leg angles. */
+/* Muscle-tendon lengths and dL/dq of every muscle from its group's polynomial in the leg angles:
+ * L = offset + sum_t c_t prod_i q_i^e_i. Each term's derivatives use prefix/suffix products of its
+ * (at most 7) factors, so no division by an angle that may be zero. */
 static void js_muscle_geometry(const js_body* b, const mjData* d) {
   double pw[2][JS_NLEG][JS_MAXPOW];
   for (int s = 0; s < 2; s++) {
@@ -266,17 +283,20 @@ static void js_muscle_geometry(const js_body* b, const mjData* d) {
     double* dl = b->dl_dq + i * JS_NLEG;
     for (int j = 0; j < JS_NLEG; j++) dl[j] = 0.0;
     for (int t = b->term_start[b->group[i]]; t < b->term_start[b->group[i] + 1]; t++) {
+      const int n = b->nvar[t];
+      const unsigned char* v = b->var + t * JS_NLEG;
       const unsigned char* e = b->expo + t * JS_NLEG;
-      double term = b->coef[t];
-      for (int j = 0; j < JS_NLEG; j++) term *= p[j][e[j]];
-      len += term;
-      for (int j = 0; j < JS_NLEG; j++) {
-        if (!e[j]) continue;
-        double rest = b->coef[t] * e[j] * p[j][e[j] - 1];
-        for (int k = 0; k < JS_NLEG; k++) {
-          if (k != j) rest *= p[k][e[k]];
-        }
-        dl[j] += rest;
+      double f[JS_NLEG], prefix[JS_NLEG + 1];
+      prefix[0] = b->coef[t];
+      for (int k = 0; k < n; k++) {
+        f[k] = p[v[k]][e[k]];
+        prefix[k + 1] = prefix[k] * f[k];
+      }
+      len += prefix[n];
+      double suffix = 1.0;
+      for (int k = n - 1; k >= 0; k--) {
+        dl[v[k]] += prefix[k] * suffix * e[k] * p[v[k]][e[k] - 1];
+        suffix *= f[k];
       }
     }
     b->l_mtu[i] = len;
@@ -313,11 +333,29 @@ static void js_contact_forces(const mjModel* m, mjData* d, js_body* b, const dou
     b->con_fz[c] = f[2];
     b->con_v[2 * c] = vel[3];
     b->con_v[2 * c + 1] = vel[4];
-    if (f[2] > 0.0) mj_applyFT(m, d, f, NULL, p, b->con_body[c], d->qfrc_passive);
     int s = b->con_side[c];
     for (int k = 0; k < 3; k++) b->grf[s][k] += f[k];
     cop_num[s][0] += p[0] * f[2];
     cop_num[s][1] += p[1] * f[2];
+    /* one wrench per body, about its COM: fewer Jacobians than one per point */
+    double* w = b->con_wrench + 6 * c;
+    const double* com = d->xipos + 3 * b->con_body[c];
+    double r[3] = {p[0] - com[0], p[1] - com[1], p[2] - com[2]};
+    w[0] = f[0]; w[1] = f[1]; w[2] = f[2];
+    w[3] = r[1] * f[2] - r[2] * f[1];
+    w[4] = r[2] * f[0] - r[0] * f[2];
+    w[5] = r[0] * f[1] - r[1] * f[0];
+  }
+  for (int c = 0; c < b->ncon; c++) {
+    if (b->con_first[c] < 0) continue; /* not the first point of its body */
+    double w[6] = {0, 0, 0, 0, 0, 0};
+    for (int k = c; k < b->ncon; k++) {
+      if (b->con_body[k] != b->con_body[c]) continue;
+      for (int j = 0; j < 6; j++) w[j] += b->con_wrench[6 * k + j];
+    }
+    if (w[0] != 0.0 || w[1] != 0.0 || w[2] != 0.0) {
+      mj_applyFT(m, d, w, w + 3, d->xipos + 3 * b->con_body[c], b->con_body[c], d->qfrc_passive);
+    }
   }
   for (int s = 0; s < 2; s++) {
     double fz = b->grf[s][2];
@@ -442,7 +480,7 @@ double jumpsim_pee_force_rel(double x) { return js_pee_force_rel(x); }
 double jumpsim_tendon_force_rel(double l_see, double l_slack) { return js_tendon_force_rel(l_see, l_slack); }
 double jumpsim_fiber_velocity_rel(double f, double q, double x) { return js_fiber_velocity_rel(f, q, x); }
 double jumpsim_activation_rate(double u, double q) { return js_activation_rate(u, q); }
-double jumpsim_cos_pennation(double l_ce, double l_opt, double pen) { return js_cos_pennation(l_ce, l_opt, pen); }
+double jumpsim_cos_pennation(double l_ce, double l_opt, double pen) { return js_cos_pennation(l_ce, l_opt * sin(pen)); }
 double jumpsim_re_hip(double tH, double tK) { return js_re_hip(tH, tK); }
 double jumpsim_re_knee(double tH, double tK, double tA) { return js_re_knee(tH, tK, tA); }
 double jumpsim_re_ankle(double tA, double tK) { return js_re_ankle(tA, tK); }
@@ -451,18 +489,21 @@ double jumpsim_contact_normal(const double* params, double pz, double vz) {
 }
 double jumpsim_minimal_activation(void) { return JS_Q_MIN; }
 
-double jumpsim_tendon_force(const double* mp, double l_mtu, double l_ce) {
-  return js_tendon_force((const js_muscle*)mp, l_mtu, l_ce);
+double jumpsim_tendon_force(const double* p, double l_mtu, double l_ce) {
+  js_muscle mp = js_make_muscle(p);
+  return js_tendon_force(&mp, l_mtu, l_ce);
 }
 
-double jumpsim_fiber_rate(const double* mp, double l_mtu, double l_ce, double q) {
-  return js_fiber_rate((const js_muscle*)mp, l_mtu, l_ce, q);
+double jumpsim_fiber_rate(const double* p, double l_mtu, double l_ce, double q) {
+  js_muscle mp = js_make_muscle(p);
+  return js_fiber_rate(&mp, l_mtu, l_ce, q);
 }
 
 /* CE length at which the isometric CE (+ PEE) force at activation q balances the tendon
  * (muscle-tendon equilibrium, zero fibre velocity), by bisection. */
-double jumpsim_equilibrium_fiber_length(const double* mp_, double l_mtu, double q) {
-  const js_muscle* mp = (const js_muscle*)mp_;
+double jumpsim_equilibrium_fiber_length(const double* p, double l_mtu, double q) {
+  js_muscle m = js_make_muscle(p);
+  const js_muscle* mp = &m;
   double lo = JS_LCE_MIN * mp->l_opt, hi = 3.0 * mp->l_opt;
   for (int it = 0; it < 100; it++) {
     double mid = 0.5 * (lo + hi);
