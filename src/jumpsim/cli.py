@@ -76,7 +76,7 @@ def cmd_simulate(args) -> int:
     summary = metrics(traj).to_dict()
     if args.out:
         try:
-            write_outputs(traj, args.out, formats, metrics=summary)
+            write_outputs(traj, args.out, formats, metrics=summary, fps=args.fps)
         except ExportError as err:
             raise UsageError(str(err)) from err
     if args.json:
@@ -101,6 +101,7 @@ def parser() -> argparse.ArgumentParser:
     s.add_argument("--json", action="store_true", help="print the jump metrics as JSON")
     s.add_argument("--out", help="write trajectory.npz, summary.json and the other outputs here")
     s.add_argument("--formats", help="comma-separated subset of the outputs to write")
+    s.add_argument("--fps", type=float, default=120.0, help="animation frame rate of the BVH and glTF files (default 120)")
     s.set_defaults(run=cmd_simulate)
     return p
 

@@ -33,6 +33,7 @@ TYPICAL_KNEE_FLEXION_DEG = 95.0  # Mitchell et al. 2017: squat-jump start 98.7 +
 _SETTLING = ("z", "lean", "ankle_angle", "subtalar_angle", "mtp_angle", "hip_adduction", "hip_rotation")
 _SETTLING_SCALE = np.array([0.01, 0.1, 0.02, 0.02, 0.1, 0.05, 0.05])
 _SETTLING_SPAN = np.array([0.02, 0.3, 0.05, 0.15, 0.3, 0.3, 0.4])
+_LEAN_PRIOR_RAD = 0.05  # the trunk keeps to the family's lean: a deviation this size costs like a = 1
 _FOOT_DOFS = ("ankle_angle", "subtalar_angle", "mtp_angle")
 _MUSCLE_DOFS = ("hip_flexion", "hip_adduction", "hip_rotation", "knee_angle")
 _RESIDUAL_TOLERANCE_NM = 1e-3
@@ -187,8 +188,18 @@ class _Posture:
         x0 = np.concatenate([start, np.full(len(GROUPS), 0.05)]) / scale
         bounds = [((lo - w) / s, (lo + w) / s) for lo, w, s in zip(start, _SETTLING_SPAN, _SETTLING_SCALE)]
         bounds += [(q_min / 0.1, 1.0 / 0.1)] * len(GROUPS)
-        res = minimize(lambda y: 0.01 * float(y[n:] @ y[n:]), x0,
-                       jac=lambda y: np.concatenate([np.zeros(n), 0.02 * y[n:]]),
+        lean = _SETTLING.index("lean")
+        w = (_SETTLING_SCALE[lean] / _LEAN_PRIOR_RAD) ** 2
+
+        def cost(y):
+            return 0.01 * float(y[n:] @ y[n:]) + w * (y[lean] - x0[lean]) ** 2
+
+        def grad(y):
+            g = np.concatenate([np.zeros(n), 0.02 * y[n:]])
+            g[lean] = 2 * w * (y[lean] - x0[lean])
+            return g
+
+        res = minimize(cost, x0, jac=grad,
                        constraints=[{"type": "eq", "fun": lambda y: self.equilibrium(y * scale)}],
                        bounds=bounds, method="SLSQP", options={"maxiter": 500, "ftol": 1e-14})
         self.equilibrium(res.x * scale)
