@@ -26,7 +26,7 @@ class MuscleTable:
 
     @classmethod
     def of(cls, model: mujoco.MjModel) -> "MuscleTable":
-        rec = np.asarray(model.numeric("jumpsim_muscles").data).reshape(-1, 7)
+        rec = np.asarray(model.numeric("jumpsim_muscles").data).reshape(-1, 8)
         return cls(muscle_names(), rec[:, 0].astype(int), rec[:, 1].astype(int), rec[:, 2:6].copy(),
                    rec[:, 6].copy())
 

@@ -176,14 +176,15 @@ def _leg_xml(side: str) -> str:
 
 
 def _muscle_records() -> list[float]:
-    """Per muscle: group index, side index, F_max, pennation (rad), L_opt, L_slack, path offset."""
+    """Per muscle: group index, side index, F_max, pennation (rad), L_opt, L_slack, path offset, hip
+    flexion (rad) beyond which the path wraps (1e9: never)."""
     mus = _data()["muscles"]
     rec = []
     for s, _ in enumerate(SIDES):
         for gi, g in enumerate(GROUPS):
             p = mus[g]
             rec += [gi, s, p["f_max"], math.radians(p["pennation_deg"]), p["l_opt"], p["l_slack"],
-                    p.get("path_offset_m", 0.0)]
+                    p.get("path_offset_m", 0.0), math.radians(p.get("hip_wrap_deg", 1e9))]
     return rec
 
 

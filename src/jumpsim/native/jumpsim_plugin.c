@@ -25,6 +25,7 @@
 
 #define JS_NLEG 7   /* hip flexion, adduction, rotation, knee, ankle, subtalar, mtp */
 #define JS_MAXPOW 9 /* highest monomial exponent + 1 */
+#define JS_MUSCLE_RECORD 8
 
 static const char* JS_LEG_JOINTS[JS_NLEG] = {"hip_flexion", "hip_adduction", "hip_rotation", "knee_angle",
                                              "ankle_angle", "subtalar_angle", "mtp_angle"};
@@ -43,6 +44,7 @@ typedef struct {
   int* group;
   int* side;
   double* offset;
+  double* wrap;  /* hip flexion (rad) beyond which the path wraps: constant hip moment arm */
   int* act_id;  /* actuator id of muscle i */
   int* act_adr; /* address of (q, L_CE) in act */
   int leg_qadr[2][JS_NLEG];
@@ -79,7 +81,7 @@ static int js_numeric(const mjModel* m, const char* name, const double** data) {
 
 static void js_free(js_body* b) {
   if (!b) return;
-  free(b->mus); free(b->group); free(b->side); free(b->offset); free(b->act_id); free(b->act_adr);
+  free(b->mus); free(b->group); free(b->side); free(b->offset); free(b->wrap); free(b->act_id); free(b->act_adr);
   free(b->term_start); free(b->nvar); free(b->var); free(b->expo); free(b->coef); free(b->con_site); free(b->con_body);
   free(b->con_side); free(b->l_mtu); free(b->dl_dq); free(b->force); free(b->con_fz); free(b->con_v); free(b->con_wrench); free(b->con_first);
   free(b);
@@ -109,7 +111,7 @@ static js_body* js_create(const mjModel* m, int instance) {
   const double* pd;
   int msize = js_numeric(m, "jumpsim_muscles", &md);
   int psize = js_numeric(m, "jumpsim_paths", &pd);
-  if (msize < 0 || msize % 7 || psize < 1) {
+  if (msize < 0 || msize % JS_MUSCLE_RECORD || psize < 1) {
     mju_warning("jumpsim.body: custom numerics jumpsim_muscles / jumpsim_paths missing or malformed");
     js_free(b);
     return NULL;
@@ -155,12 +157,13 @@ static js_body* js_create(const mjModel* m, int instance) {
     }
   }
 
-  /* muscles: [group, side, F_max, pennation, L_opt, L_slack, offset] each; actuators in the same order */
-  b->nmus = msize / 7;
+  /* muscles: [group, side, F_max, pennation, L_opt, L_slack, offset, wrap] each; actuators in order */
+  b->nmus = msize / JS_MUSCLE_RECORD;
   b->mus = calloc(b->nmus, sizeof(js_muscle));
   b->group = calloc(b->nmus, sizeof(int));
   b->side = calloc(b->nmus, sizeof(int));
   b->offset = calloc(b->nmus, sizeof(double));
+  b->wrap = calloc(b->nmus, sizeof(double));
   b->act_id = calloc(b->nmus, sizeof(int));
   b->act_adr = calloc(b->nmus, sizeof(int));
   int imus = 0;
@@ -181,11 +184,12 @@ static js_body* js_create(const mjModel* m, int instance) {
     return NULL;
   }
   for (int i = 0; i < b->nmus; i++) {
-    const double* r = md + 7 * i;
+    const double* r = md + JS_MUSCLE_RECORD * i;
     b->group[i] = (int)r[0];
     b->side[i] = (int)r[1];
     b->mus[i] = js_make_muscle(r + 2);
     b->offset[i] = r[6];
+    b->wrap[i] = r[7];
     if (b->group[i] < 0 || b->group[i] >= b->ngroup || (b->side[i] != 0 && b->side[i] != 1)) {
       mju_warning("jumpsim.body: muscle %d has a bad group or side", i);
       js_free(b);
@@ -267,7 +271,8 @@ static js_body* js_create(const mjModel* m, int instance) {
 
 /* Muscle-tendon lengths and dL/dq of every muscle from its group's polynomial in the leg angles:
  * L = offset + sum_t c_t prod_i q_i^e_i. Each term's derivatives use prefix/suffix products of its
- * (at most 7) factors, so no division by an angle that may be zero. */
+ * (at most 7) factors, so no division by an angle that may be zero. Beyond its wrap angle of hip
+ * flexion q_w a path wraps over the bone: L = L(q_w) + dL/dq(q_w) (q - q_w), a constant moment arm. */
 static void js_muscle_geometry(const js_body* b, const mjData* d) {
   double pw[2][JS_NLEG][JS_MAXPOW];
   for (int s = 0; s < 2; s++) {
@@ -278,7 +283,12 @@ static void js_muscle_geometry(const js_body* b, const mjData* d) {
     }
   }
   for (int i = 0; i < b->nmus; i++) {
-    double (*p)[JS_MAXPOW] = pw[b->side[i]];
+    double p[JS_NLEG][JS_MAXPOW];
+    memcpy(p, pw[b->side[i]], sizeof(p));
+    double hip = p[0][1], past = hip - b->wrap[i];
+    if (past > 0.0) {
+      for (int e = 1; e < JS_MAXPOW; e++) p[0][e] = p[0][e - 1] * b->wrap[i];
+    }
     double len = b->offset[i];
     double* dl = b->dl_dq + i * JS_NLEG;
     for (int j = 0; j < JS_NLEG; j++) dl[j] = 0.0;
@@ -299,6 +309,7 @@ static void js_muscle_geometry(const js_body* b, const mjData* d) {
         suffix *= f[k];
       }
     }
+    if (past > 0.0) len += dl[0] * past;
     b->l_mtu[i] = len;
   }
 }
