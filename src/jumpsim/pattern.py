@@ -81,11 +81,10 @@ class Pattern:
         unknown = sorted(set(muscles) - set(GROUPS))
         if unknown:
             raise PatternError(f"muscles.{unknown[0]}: unknown muscle group; allowed: {', '.join(GROUPS)}")
-        missing = [g for g in GROUPS if g not in muscles]
-        if missing:
-            raise PatternError(f"muscles.{missing[0]}: missing; a pattern names all 13 groups: {', '.join(GROUPS)}")
         values = {f: [] for f in FIELDS}
         for g in GROUPS:
+            if g not in muscles:
+                raise PatternError(f"muscles.{g}: missing; a pattern names all 13 groups: {', '.join(GROUPS)}")
             entry = muscles[g]
             if not isinstance(entry, dict):
                 raise PatternError(f"muscles.{g} = {entry!r}: must be an object with {', '.join(FIELDS)}")

@@ -1,0 +1,82 @@
+"""The command line contract: `jumpsim model --json`, `jumpsim simulate`, and its errors."""
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from jumpsim.cli import main
+
+
+def run(*args):
+    return subprocess.run([sys.executable, "-m", "jumpsim.cli", *args], capture_output=True, text=True)
+
+
+def test_model_json(capsys):
+    assert main(["model", "--json"]) == 0
+    info = json.loads(capsys.readouterr().out)
+    assert set(info) >= {"segments", "dofs", "muscles", "total_mass_kg"}
+    assert set(info["muscles"][0]) >= {"name", "group", "side", "max_isometric_force_n", "pennation_deg",
+                                        "optimal_fiber_length_m", "tendon_slack_length_m"}
+    assert set(info["dofs"][0]) == {"name", "range_rad"}
+
+
+def test_simulate_json_and_out(pattern_file, tmp_path, capsys):
+    out = tmp_path / "run"
+    assert main(["simulate", str(pattern_file), "--duration", "0.5", "--json", "--out", str(out),
+                 "--formats", "npz"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    for key in ("took_off", "takeoff_time_s", "pushoff_duration_s", "flight_height_m", "apex_bcm_height_m",
+                "start_bcm_height_m", "standing_bcm_height_m", "takeoff_vertical_velocity_mps",
+                "peak_vertical_grf_bw", "bcm_height_at_peak_grf_m", "force_onset_order"):
+        assert key in summary
+    assert sorted(summary["force_onset_order"]) == sorted(["GMAXI", "GMEDI", "GMINI", "ADDLO", "ADDMA", "ADDBR",
+                                                           "HEXRO", "RECTF", "HAMST", "VASTI", "GASTR", "SOLEU", "OPFLE"])
+    npz = np.load(out / "trajectory.npz")
+    n = len(npz["time"])
+    assert npz["time"][-1] == pytest.approx(0.5, abs=1e-3)
+    assert npz["grf"].shape == (n, 2, 3) and npz["activation"].shape == (n, 26)
+    assert npz["muscle_force"].shape == (n, 26) and len(npz["muscle_names"]) == 26
+    assert npz["qpos"].shape[0] == n and npz["bcm_pos"].shape == (n, 3) and npz["bcm_vel"].shape == (n, 3)
+    assert json.loads((out / "summary.json").read_text()) == summary
+
+
+@pytest.mark.parametrize("text, words", [
+    ("{not json", ["malformed JSON", "line 1"]),
+    ('{"muscles": {"GMAXI": 1}}', ["muscles.GMAXI"]),
+    ('{"muscles": {}}', ["muscles.GMAXI", "missing"]),
+    ('{"muscles": {"BICEPS": {}}}', ["muscles.BICEPS", "unknown", "allowed"]),
+])
+def test_bad_pattern_files_exit_2_naming_the_field(tmp_path, text, words):
+    path = tmp_path / "bad.json"
+    path.write_text(text)
+    res = run("simulate", str(path))
+    assert res.returncode == 2
+    for w in words:
+        assert w in res.stderr
+
+
+def test_out_of_range_value_names_field_value_and_range(tmp_path, example_pattern):
+    doc = example_pattern.to_dict()
+    doc["muscles"]["VASTI"]["magnitude"] = 1.7
+    path = tmp_path / "range.json"
+    path.write_text(json.dumps(doc))
+    res = run("simulate", str(path))
+    assert res.returncode == 2
+    assert "muscles.VASTI.magnitude" in res.stderr and "1.7" in res.stderr and "[0.0, 1.0]" in res.stderr
+    doc["muscles"]["VASTI"]["magnitude"] = 1.0
+    doc["muscles"]["SOLEU"]["onset_s"] = 0.6
+    path.write_text(json.dumps(doc))
+    res = run("simulate", str(path))
+    assert res.returncode == 2 and "muscles.SOLEU.onset_s" in res.stderr and "[0.0, 0.5]" in res.stderr
+
+
+def test_negative_duration_exits_2(pattern_file):
+    res = run("simulate", str(pattern_file), "--duration", "-0.2")
+    assert res.returncode == 2 and "--duration" in res.stderr and "-0.2" in res.stderr
+
+
+def test_missing_pattern_file_exits_2(tmp_path):
+    res = run("simulate", str(tmp_path / "nope.json"))
+    assert res.returncode == 2 and "nope.json" in res.stderr

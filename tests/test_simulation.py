@@ -1,0 +1,118 @@
+"""Forward simulation invariants: the squat holds, flight is ballistic, symmetry, determinism."""
+import numpy as np
+import pytest
+
+from jumpsim.metrics import metrics, takeoff_index
+from jumpsim.pattern import Pattern
+from jumpsim.simulate import SimulationError, simulate, simulate_many
+
+
+@pytest.fixture(scope="module")
+def all_on(all_on_pattern, squat):
+    return simulate(all_on_pattern, squat, duration=0.6)
+
+
+@pytest.fixture(scope="module")
+def example(example_pattern, squat):
+    return simulate(example_pattern, squat, duration=0.6)
+
+
+def test_the_start_squat_is_in_static_equilibrium(squat):
+    assert squat.residual_nm < 1e-3
+    assert squat.knee_flexion_deg == pytest.approx(95.0)
+    angles = squat.joint_angles_deg()
+    assert angles["knee_angle_r"] == pytest.approx(-95.0)
+    assert all(0.005 <= a <= 1.0 for a in squat.holding)
+
+
+def test_the_start_squat_holds_still_for_0_3_s(squat):
+    traj = simulate(Pattern.holding(), squat, duration=0.3)
+    drift = np.linalg.norm(traj.bcm_pos - traj.bcm_pos[0], axis=1).max()
+    assert drift < 0.002
+    assert np.abs(traj.qvel).max() < 0.05
+
+
+def test_heels_flat_and_bcm_above_the_feet(squat, model, example):
+    grf, cop = example.grf[0], example.cop[0]
+    assert grf[:, 2].sum() == pytest.approx(example.body_weight_n, rel=1e-6)
+    cop_x = (grf[:, 2] @ cop[:, 0]) / grf[:, 2].sum()
+    assert example.bcm_pos[0, 0] == pytest.approx(cop_x, abs=1e-4)
+    heel = [model.site(f"contact_{s}_heel_medial").id for s in "lr"]
+    import mujoco
+    data = mujoco.MjData(model)
+    squat.to_data(model, data)
+    assert data.site_xpos[heel, 2].max() < 0.004  # heels on their loaded springs, not lifted
+
+
+def test_all_muscles_fully_on_leave_the_ground(all_on):
+    assert metrics(all_on).took_off
+
+
+def test_no_nan_anywhere(all_on, example):
+    for traj in (all_on, example):
+        for name, arr in traj.arrays().items():
+            if arr.dtype.kind == "f":
+                assert np.isfinite(arr).all(), name
+
+
+def test_flight_is_ballistic(example):
+    """In flight (no ground force left: the exponential springs decay to nothing within mm) the BCM
+    accelerates at -g and keeps its horizontal velocity."""
+    fz = example.grf[:, :, 2].sum(axis=1)
+    k = takeoff_index(example)
+    assert k is not None
+    flight = np.nonzero(fz[k:] < 1e-9 * example.body_weight_n)[0] + k
+    flight = flight[: np.argmax(np.diff(flight) > 1) or len(flight)]  # the first airborne stretch
+    assert len(flight) > 50, "the example jump should fly for more than 25 ms"
+    t, pos = example.time[flight], example.bcm_pos[flight]
+    vertical = np.polyfit(t, pos[:, 2], 2)
+    assert 2 * vertical[0] == pytest.approx(-example.gravity, rel=1e-3)
+    assert np.abs(np.polyval(vertical, t) - pos[:, 2]).max() < 1e-4  # a parabola, to 0.1 mm
+    for axis in (0, 1):
+        line = np.polyfit(t, pos[:, axis], 1)
+        assert np.abs(np.polyval(line, t) - pos[:, axis]).max() < 1e-4  # uniform horizontal motion
+
+
+def test_symmetric_pattern_stays_symmetric(example, all_on, model):
+    """Left and right stay mirror images: lateral BCM drift < 1 mm; the legs' angles agree to well
+    under a degree (rounding differs between the mirrored sides and grows a little in contact)."""
+    for traj in (example, all_on):
+        assert np.abs(traj.bcm_pos[:, 1]).max() < 0.001
+        for dof in ("hip_flexion", "hip_adduction", "hip_rotation", "knee_angle", "ankle_angle"):
+            left = traj.qpos[:, model.joint(f"{dof}_l").qposadr[0]]
+            right = traj.qpos[:, model.joint(f"{dof}_r").qposadr[0]]
+            assert np.abs(left - right).max() < 0.01, dof
+
+
+def test_batched_equals_one_at_a_time(example_pattern, all_on_pattern, squat, example, all_on):
+    rng = np.random.default_rng(3)
+    lo, hi = Pattern.bounds()
+    randoms = [Pattern.from_vector(rng.uniform(lo, hi)) for _ in range(2)]
+    patterns = [example_pattern, all_on_pattern] + randoms
+    batch = simulate_many(patterns, squat, duration=0.6, nthread=2)
+    assert np.array_equal(batch[0].qpos, example.qpos) and np.array_equal(batch[1].qpos, all_on.qpos)
+    for p, b in zip(randoms, batch[2:]):
+        single = simulate(p, squat, duration=0.6)
+        for key, arr in single.arrays().items():
+            assert np.array_equal(arr, b.arrays()[key]), key
+    again = simulate_many(patterns, squat, duration=0.6, nthread=2)
+    assert all(np.array_equal(a.muscle_force, b.muscle_force) for a, b in zip(batch, again))
+
+
+def test_trajectory_shapes(example, model):
+    n = len(example.time)
+    assert example.qpos.shape == (n, model.nq) and example.grf.shape == (n, 2, 3)
+    assert example.activation.shape == (n, 26) and example.muscle_force.shape == (n, 26)
+    assert example.time[1] - example.time[0] == pytest.approx(model.opt.timestep)
+
+
+def test_bad_duration_is_refused(example_pattern, squat):
+    with pytest.raises(ValueError, match="duration"):
+        simulate(example_pattern, squat, duration=-1.0)
+
+
+def test_instability_is_reported_not_returned(example_pattern, squat, model):
+    import mujoco
+    unstable = mujoco.MjModel.from_xml_string(__import__("jumpsim.model", fromlist=["mjcf"]).mjcf(timestep=0.002))
+    with pytest.raises(SimulationError):
+        simulate(Pattern(np.zeros(13), np.full(13, 0.5), np.ones(13)), squat, duration=0.6, model=unstable)
