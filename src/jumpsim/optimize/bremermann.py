@@ -10,7 +10,10 @@ One iteration from the current point x (score f(x) known):
 4. solve its derivative, a cubic, for its real roots and evaluate f there (a second batch; the roots
    that repeat an already evaluated lambda are not evaluated again);
 5. move to the best point seen in this iteration if it improves on f(x), else stay;
-6. adapt s: x EXPAND after an improving iteration, x SHRINK otherwise, kept within [S_MIN, S_MAX].
+6. adapt s (`adapt_step`): after an improving iteration s moves to the scale of the successful
+   move, s <- max(SHRINK s, sqrt(s * EXPAND |lambda*|)) (the geometric mean of the old step and the
+   expanded successful one, shrinking no faster than after a failure); after a failed iteration
+   s <- SHRINK s; always within [S_MIN, S_MAX].
 
 Coordinates: the search runs in normalised coordinates z in [0, 1]^39 (x = lower + z (upper -
 lower)), so a direction weighs onsets (0..0.5 s) and magnitudes (0..1) by their ranges.
@@ -26,6 +29,8 @@ from __future__ import annotations
 
 from typing import Callable
 
+import math
+
 import numpy as np
 
 from jumpsim.optimize.base import OptimizerResult, Tracker, check_budget, check_seed
@@ -33,9 +38,9 @@ from jumpsim.optimize.checkpoint import Checkpointer
 
 STEPS = np.array([-2.0, -1.0, 1.0, 2.0])   # lambda_i / s
 NODES = np.array([-2.0, -1.0, 0.0, 1.0, 2.0])
-S0 = 0.1                # initial step, normalised units (the box [0, 1]^39 has a diagonal of 6.2)
-S_MIN, S_MAX = 1e-4, 1.0
-EXPAND, SHRINK = 1.25, 0.8
+S0 = 0.5                # initial step, normalised units (the box [0, 1]^39 has a diagonal of 6.2)
+S_MIN, S_MAX = 1e-3, 2.0
+EXPAND, SHRINK = 1.5, 0.9
 _COEF_RTOL = 1e-12
 
 
@@ -61,6 +66,12 @@ def stationary_points(f5) -> np.ndarray:
     real = roots[np.abs(roots.imag) <= 1e-9 * np.maximum(1.0, np.abs(roots))].real
     real = np.unique(real)
     return real[np.argsort(np.polyval(c, real), kind="stable")]
+
+
+def adapt_step(s: float, lam_best: float | None) -> float:
+    """The next step size: lam_best = the lambda of the improving move, or None if none improved."""
+    s = max(SHRINK * s, math.sqrt(s * EXPAND * abs(lam_best))) if lam_best is not None else SHRINK * s
+    return min(S_MAX, max(S_MIN, s))
 
 
 def minimize_bremermann(objective: Callable[[np.ndarray], np.ndarray], x0, lower, upper, budget: int,
@@ -99,7 +110,7 @@ def minimize_bremermann(objective: Callable[[np.ndarray], np.ndarray], x0, lower
             # 2. four step sizes along each direction, one batch
             trial = np.clip(z[None, None, :] + (s * STEPS)[None, :, None] * r[:, None, :], 0.0, 1.0)
             f4 = tracker.evaluate(to_x(trial.reshape(-1, len(z)))).reshape(k, len(STEPS))
-            points = [(float(f), p) for fs, ps in zip(f4, trial) for f, p in zip(fs, ps)]
+            points = [(float(f), p, s * t) for fs, ps in zip(f4, trial) for f, p, t in zip(fs, ps, STEPS)]
             # 3.-4. the quartic through the five values, its stationary points, one batch
             roots = []
             for j in range(k):
@@ -111,14 +122,14 @@ def minimize_bremermann(objective: Callable[[np.ndarray], np.ndarray], x0, lower
             if roots:
                 cand = np.array([np.clip(z + s * t * r[j], 0.0, 1.0) for j, t in roots])
                 fr = tracker.evaluate(to_x(cand))
-                points += [(float(f), p) for f, p in zip(fr, cand)]
+                points += [(float(f), p, s * t) for f, p, (_, t) in zip(fr, cand, roots)]
             # 5. move to the best if it improves; 6. adapt the step size
-            i = int(np.argmin([f for f, _ in points]))
+            i = int(np.argmin([f for f, _, _ in points]))
             if points[i][0] < fz:
                 fz, z = points[i][0], points[i][1].copy()
-                s = min(S_MAX, s * EXPAND)
+                s = adapt_step(s, points[i][2])
             else:
-                s = max(S_MIN, s * SHRINK)
+                s = adapt_step(s, None)
             iteration += 1
             tracker.end_iteration({"z": z, "fz": fz, "s": s, "rng": rng, "iteration": iteration})
     except BaseException:

@@ -1,0 +1,99 @@
+"""Benchmark of the jump optimizers (issue 3): from the typical squat (100%), maximal jump, on all cores.
+
+    python bench/optimize.py [--budget N] [--optimizers cma,bremermann] [--seed S] [--nthread T]
+                             [--reference-apex M] [--throughput]
+
+Prints one JSON line per optimizer: the evaluations and wall seconds (optimizer time, after the start
+posture is solved) to reach 99% of the best known maximal apex height, the best apex and flight
+height reached, and simulations per second. The best known apex is --reference-apex if given, else
+the best of the shipped pattern jumpsim/data/max_height_squat100.json (if there is one) and of
+this benchmark's own runs. --throughput first prints one line with the simulations per second of a
+single population batch (14 patterns, 0.6 s each).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+
+import numpy as np
+
+
+def throughput(nthread, population=14, repeats=3) -> dict:
+    from jumpsim.model import build
+    from jumpsim.optimize.objectives import MaxHeight
+    from jumpsim.optimize.run import _example_pattern
+    from jumpsim.optimize.startstate import start_state
+    from jumpsim.pattern import Pattern
+    model = build()
+    obj = MaxHeight(start_state(100.0, model), model=model, nthread=nthread)
+    rng = np.random.default_rng(0)
+    lo, hi = Pattern.bounds()
+    x0 = _example_pattern().vector()
+    X = np.clip(x0 + 0.1 * (hi - lo) * rng.standard_normal((population, len(x0))), lo, hi)
+    obj(X[:2])  # warm up
+    t = time.perf_counter()
+    for _ in range(repeats):
+        obj(X)
+    wall = time.perf_counter() - t
+    return {"benchmark": "population_batch", "population": population, "duration_s": obj.duration,
+            "nthread": nthread or os.cpu_count(), "sims_per_s": round(population * repeats / wall, 1)}
+
+
+def shipped_reference() -> float | None:
+    from jumpsim.optimize.objectives import MaxHeight
+    from jumpsim.optimize.run import _shipped_max_pattern
+    from jumpsim.optimize.startstate import start_state
+    p = _shipped_max_pattern(100.0)
+    if p is None:
+        return None
+    return -float(MaxHeight(start_state(100.0))(p.vector()[None])[0])
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--budget", type=int, default=3000, help="simulations per optimizer (default 3000)")
+    ap.add_argument("--optimizers", default="cma,bremermann")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--nthread", type=int, default=None, help="simulation threads (default: all cores)")
+    ap.add_argument("--reference-apex", type=float, default=None, help="best known maximal apex height, m")
+    ap.add_argument("--throughput", action="store_true", help="first print the batch simulation rate")
+    ap.add_argument("--progress", action="store_true", help="show progress bars on stderr")
+    args = ap.parse_args(argv)
+
+    from jumpsim.optimize import optimize
+    from jumpsim.optimize.startstate import start_state
+    start_state(100.0)  # solve (and cache) the start posture outside the timings
+    if args.throughput:
+        print(json.dumps(throughput(args.nthread)), flush=True)
+    runs = []
+    for name in args.optimizers.split(","):
+        t = time.perf_counter()
+        res = optimize(optimizer=name, seed=args.seed, budget=args.budget, progress=args.progress,
+                       nthread=args.nthread)
+        runs.append((name, res, time.perf_counter() - t))
+    reference, source = args.reference_apex, "--reference-apex"
+    if reference is None:
+        shipped = shipped_reference()
+        best_run = max(-res.score for _, res, _ in runs)
+        reference, source = (best_run, "best of this benchmark") if shipped is None or best_run > shipped \
+            else (shipped, "shipped max_height_squat100.json")
+    for name, res, wall in runs:
+        reached = next((h for h in res.history if -h["best_score"] >= 0.99 * reference), None)
+        opt_wall = res.history[-1]["elapsed_s"]
+        print(json.dumps({
+            "optimizer": name, "seed": args.seed, "budget": args.budget, "nthread": args.nthread or os.cpu_count(),
+            "reference_apex_m": round(reference, 5), "reference": source,
+            "evaluations_to_99pct": reached["evaluations"] if reached else None,
+            "seconds_to_99pct": reached["elapsed_s"] if reached else None,
+            "best_apex_m": round(-res.score, 5), "best_flight_height_m": round(res.metrics["flight_height_m"], 5),
+            "took_off": res.metrics["took_off"], "evaluations": res.evaluations,
+            "optimizer_wall_s": round(opt_wall, 2), "total_wall_s": round(wall, 2),
+            "sims_per_s": round(res.evaluations / opt_wall, 1), "stop": res.stop}), flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
