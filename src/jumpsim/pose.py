@@ -33,7 +33,9 @@ TYPICAL_KNEE_FLEXION_DEG = 95.0  # Mitchell et al. 2017: squat-jump start 98.7 +
 _SETTLING = ("z", "lean", "ankle_angle", "subtalar_angle", "mtp_angle", "hip_adduction", "hip_rotation")
 _SETTLING_SCALE = np.array([0.01, 0.1, 0.02, 0.02, 0.1, 0.05, 0.05])
 _SETTLING_SPAN = np.array([0.02, 0.3, 0.05, 0.15, 0.3, 0.3, 0.4])
-_LEAN_PRIOR_RAD = 0.05  # the trunk keeps to the family's lean: a deviation this size costs like a = 1
+# The posture keeps to the family: a deviation of this size (rad) costs as much as one muscle fully
+# active. Trunk lean from the family; hip adduction and rotation from 0 (knees over the feet).
+_PRIOR_RAD = {"lean": 0.05, "hip_adduction": 0.1, "hip_rotation": 0.1}
 _FOOT_DOFS = ("ankle_angle", "subtalar_angle", "mtp_angle")
 _MUSCLE_DOFS = ("hip_flexion", "hip_adduction", "hip_rotation", "knee_angle")
 _RESIDUAL_TOLERANCE_NM = 1e-3
@@ -188,15 +190,17 @@ class _Posture:
         x0 = np.concatenate([start, np.full(len(GROUPS), 0.05)]) / scale
         bounds = [((lo - w) / s, (lo + w) / s) for lo, w, s in zip(start, _SETTLING_SPAN, _SETTLING_SCALE)]
         bounds += [(q_min / 0.1, 1.0 / 0.1)] * len(GROUPS)
-        lean = _SETTLING.index("lean")
-        w = (_SETTLING_SCALE[lean] / _LEAN_PRIOR_RAD) ** 2
+        prior_at = np.array([_SETTLING.index(k) for k in _PRIOR_RAD])
+        prior_target = np.array([x0[_SETTLING.index("lean")], 0.0, 0.0])
+        prior_w = np.array([(_SETTLING_SCALE[i] / tol) ** 2 for i, tol in zip(prior_at, _PRIOR_RAD.values())])
 
         def cost(y):
-            return 0.01 * float(y[n:] @ y[n:]) + w * (y[lean] - x0[lean]) ** 2
+            dev = y[prior_at] - prior_target
+            return 0.01 * float(y[n:] @ y[n:]) + float(prior_w @ dev ** 2)
 
         def grad(y):
             g = np.concatenate([np.zeros(n), 0.02 * y[n:]])
-            g[lean] = 2 * w * (y[lean] - x0[lean])
+            g[prior_at] = 2 * prior_w * (y[prior_at] - prior_target)
             return g
 
         res = minimize(cost, x0, jac=grad,
