@@ -6,8 +6,9 @@
 Prints one JSON line per optimizer: the evaluations and wall seconds (optimizer time, after the start
 posture is solved) to reach 99% of the best known maximal apex height, the best apex and flight
 height reached, and simulations per second. The best known apex is --reference-apex if given, else
-the best of the shipped pattern jumpsim/data/max_height_squat100.json (if there is one) and of
-this benchmark's own runs. --throughput first prints one line with the simulations per second of a
+the best of the shipped patterns jumpsim/data/max_height_squat100.json (if there is one) and
+example_pattern.json and of this benchmark's own runs. Both optimizers start from the naive
+hand-made pattern jumpsim.optimize.run.NAIVE_START. --throughput first prints one line with the simulations per second of a
 single population batch (14 patterns, 0.6 s each).
 """
 from __future__ import annotations
@@ -24,14 +25,14 @@ import numpy as np
 def throughput(nthread, population=14, repeats=3) -> dict:
     from jumpsim.model import build
     from jumpsim.optimize.objectives import MaxHeight
-    from jumpsim.optimize.run import _example_pattern
+    from jumpsim.optimize.run import naive_start
     from jumpsim.optimize.startstate import start_state
     from jumpsim.pattern import Pattern
     model = build()
     obj = MaxHeight(start_state(100.0, model), model=model, nthread=nthread)
     rng = np.random.default_rng(0)
     lo, hi = Pattern.bounds()
-    x0 = _example_pattern().vector()
+    x0 = naive_start().vector()
     X = np.clip(x0 + 0.1 * (hi - lo) * rng.standard_normal((population, len(x0))), lo, hi)
     obj(X[:2])  # warm up
     t = time.perf_counter()
@@ -42,14 +43,22 @@ def throughput(nthread, population=14, repeats=3) -> dict:
             "nthread": nthread or os.cpu_count(), "sims_per_s": round(population * repeats / wall, 1)}
 
 
-def shipped_reference() -> float | None:
+def shipped_reference() -> tuple[float | None, str]:
+    """The best apex of the shipped patterns (max_height_squat100.json, example_pattern.json)."""
+    from importlib import resources
+
     from jumpsim.optimize.objectives import MaxHeight
-    from jumpsim.optimize.run import _shipped_max_pattern
     from jumpsim.optimize.startstate import start_state
-    p = _shipped_max_pattern(100.0)
-    if p is None:
-        return None
-    return -float(MaxHeight(start_state(100.0))(p.vector()[None])[0])
+    from jumpsim.pattern import Pattern
+    best, source = None, ""
+    obj = MaxHeight(start_state(100.0))
+    for name in ("max_height_squat100.json", "example_pattern.json"):
+        f = resources.files("jumpsim.data").joinpath(name)
+        if f.is_file():
+            apex = -float(obj(Pattern.from_json(f.read_text()).vector()[None])[0])
+            if best is None or apex > best:
+                best, source = apex, f"shipped {name}"
+    return best, source
 
 
 def main(argv=None) -> int:
@@ -76,10 +85,10 @@ def main(argv=None) -> int:
         runs.append((name, res, time.perf_counter() - t))
     reference, source = args.reference_apex, "--reference-apex"
     if reference is None:
-        shipped = shipped_reference()
+        shipped, shipped_source = shipped_reference()
         best_run = max(-res.score for _, res, _ in runs)
         reference, source = (best_run, "best of this benchmark") if shipped is None or best_run > shipped \
-            else (shipped, "shipped max_height_squat100.json")
+            else (shipped, shipped_source)
     for name, res, wall in runs:
         reached = next((h for h in res.history if -h["best_score"] >= 0.99 * reference), None)
         opt_wall = res.history[-1]["elapsed_s"]

@@ -241,7 +241,8 @@ def test_max_height_scores_are_finite_and_ordered(start):
 
 
 def test_effort_of_a_simulated_pattern(start):
-    example = optimize.__globals__["_example_pattern"]()
+    from jumpsim.optimize.run import naive_start
+    example = naive_start()
     e = TargetHeight(start, flight_height_m=0.3, duration=SHORT).evaluate(example.vector()[None])[0]
     assert 0 < e.effort < SHORT and np.isfinite(e.score)
 

@@ -45,6 +45,17 @@ DEFAULT_BUDGET = 2000
 DEFAULT_CHECKPOINT_EVERY = 200
 MAX_STAGE_SUFFIX = ".max_height.json"
 
+# The default start of a maximal-jump optimization: a naive hand-made squat jump (extensors switched
+# on together, plantar flexors 50 ms later, rectus femoris late), kept here rather than read from a
+# data file so a seed reproduces the same run whatever patterns the package ships.
+NAIVE_START = {  # group: (onset s, offset s, magnitude)
+    "GMAXI": (0.00, 0.35, 1.0), "GMEDI": (0.00, 0.30, 0.3), "GMINI": (0.00, 0.30, 0.3),
+    "ADDLO": (0.00, 0.30, 0.2), "ADDMA": (0.00, 0.30, 0.8), "ADDBR": (0.00, 0.30, 0.2),
+    "HEXRO": (0.00, 0.30, 0.6), "RECTF": (0.15, 0.35, 0.6), "HAMST": (0.00, 0.30, 1.0),
+    "VASTI": (0.00, 0.35, 1.0), "GASTR": (0.05, 0.40, 1.0), "SOLEU": (0.05, 0.40, 1.0),
+    "OPFLE": (0.05, 0.40, 1.0),
+}
+
 
 @dataclass
 class OptimizationResult:
@@ -102,8 +113,9 @@ def _validate(squat_percent, height_percent, optimizer, seed, budget, out, nthre
     return squat, height, seed, budget, max_height_m, duration
 
 
-def _example_pattern() -> Pattern:
-    return Pattern.from_json(resources.files("jumpsim.data").joinpath("example_pattern.json").read_text())
+def naive_start() -> Pattern:
+    return Pattern.from_dict({"muscles": {g: dict(zip(("onset_s", "offset_s", "magnitude"), v))
+                                          for g, v in NAIVE_START.items()}})
 
 
 def _shipped_max_pattern(squat: float) -> Pattern | None:
@@ -132,7 +144,7 @@ def optimize(squat_percent: float = 100.0, height_percent: float = 100.0, optimi
     the maximal one; `max_height_m` = the maximal flight height (m) from that start, if known.
     `budget` = simulations (default DEFAULT_BUDGET); `nthread` = simulation threads (None: all cores);
     `popsize` (CMA) and `directions` (Bremermann) tune the optimizers; `x0` overrides the start pattern
-    (default: the built-in example pattern for the maximal jump; for a target height the maximal
+    (default: NAIVE_START for the maximal jump; for a target height the maximal
     pattern with its magnitudes scaled by height_percent/100)."""
     squat, height, seed, budget, max_height_m, duration = _validate(
         squat_percent, height_percent, optimizer, seed, budget, out, nthread, max_height_m, duration)
@@ -142,7 +154,7 @@ def optimize(squat_percent: float = 100.0, height_percent: float = 100.0, optimi
     target = None
     if height >= 100.0:
         objective = MaxHeight(start, **kwargs)
-        x_start = x0 or _example_pattern()
+        x_start = x0 or naive_start()
     else:
         max_pattern = None
         if max_height_m is None:
@@ -168,7 +180,7 @@ def optimize(squat_percent: float = 100.0, height_percent: float = 100.0, optimi
         if x0 is not None:
             x_start = x0
         else:
-            base = max_pattern or _shipped_max_pattern(squat) or _example_pattern()
+            base = max_pattern or _shipped_max_pattern(squat) or naive_start()
             x_start = Pattern(base.onset, base.offset, base.magnitude * height / 100.0)
 
     key = {"objective": objective.name, "squat_percent": squat, "height_percent": height,
