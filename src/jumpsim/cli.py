@@ -2,6 +2,8 @@
 
     jumpsim model --json
     jumpsim simulate [PATTERN.json] [--duration S] [--json] [--out DIR]
+    jumpsim pose --squat P [--json] [--png FILE]
+    jumpsim optimize --squat P --height H --optimizer cma|bremermann --seed S [--budget N] --out PATTERN.json
 
 User errors (a malformed pattern, a value out of range, an unwritable directory) exit with status 2
 and a message that names the field, the value and what is allowed.
@@ -89,6 +91,70 @@ def cmd_simulate(args) -> int:
     return 0
 
 
+def _percent(name: str, lo: float, hi: float):
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} {text!r}: must be a number in [{lo:g}, {hi:g}] %") from None
+        if not lo <= value <= hi:
+            raise argparse.ArgumentTypeError(f"{name} {text}: out of range, allowed [{lo:g}, {hi:g}] %")
+        return value
+    return parse
+
+
+def cmd_optimize(args) -> int:
+    from jumpsim.optimize import optimize
+    try:
+        res = optimize(squat_percent=args.squat, height_percent=args.height, optimizer=args.optimizer,
+                       seed=args.seed, budget=args.budget, out=args.out, progress=not args.no_progress,
+                       nthread=args.threads, max_height_m=args.max_height)
+    except ValueError as err:  # out-of-range inputs, an unwritable --out, a checkpoint of another problem
+        raise UsageError(str(err)) from err
+    except KeyboardInterrupt:
+        print(f"jumpsim: interrupted; run the same command again to resume from {args.out}.checkpoint.pkl",
+              file=sys.stderr)
+        return 130
+    if args.json:
+        print(json.dumps(res.metrics, indent=2))
+    else:
+        m = res.metrics
+        took = (f"flight height {m['flight_height_m']:.3f} m, take-off at {m['takeoff_time_s']:.3f} s"
+                if m["took_off"] else "no take-off")
+        effort = f", effort {res.effort:.4f} s" if res.effort is not None else ""
+        print(f"{res.description} {took}{effort}; pattern in {args.out}")
+    return 0
+
+
+def cmd_pose(args) -> int:
+    import math
+    from jumpsim.model import GROUPS, build
+    from jumpsim.pose import EquilibriumError, start_state
+    model = build()
+    try:
+        state = start_state(args.squat, model)
+    except EquilibriumError as err:
+        print(f"jumpsim: {err}", file=sys.stderr)
+        return 1
+    info = {"squat_percent": args.squat, "bcm_height_m": float(state.bcm[2]),
+            "knee_flexion_deg": state.knee_flexion_deg,
+            "joint_angles_deg": {k: round(v, 3) for k, v in state.joint_angles_deg(model).items()},
+            "trunk_lean_deg": math.degrees(2 * math.atan2(state.qpos[5], state.qpos[3])),
+            "holding_activation": dict(zip(GROUPS, (float(a) for a in state.holding)))}
+    if args.png:
+        from jumpsim.export.render import pose_image, write_png
+        try:
+            write_png(Path(args.png), pose_image(model, state))
+        except OSError as err:
+            raise UsageError(f"--png {args.png!r}: cannot write it ({err.strerror})") from err
+    if args.json:
+        print(json.dumps(info, indent=2))
+    else:
+        print(f"squat {args.squat:g}%: BCM {info['bcm_height_m']:.3f} m, knees flexed {state.knee_flexion_deg:.1f} deg, "
+              f"trunk lean {info['trunk_lean_deg']:.1f} deg" + (f"; picture in {args.png}" if args.png else ""))
+    return 0
+
+
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="jumpsim", description="Physics-based human vertical jumps.")
     sub = p.add_subparsers(dest="command", required=True)
@@ -103,6 +169,30 @@ def parser() -> argparse.ArgumentParser:
     s.add_argument("--formats", help="comma-separated subset of the outputs to write")
     s.add_argument("--fps", type=float, default=120.0, help="animation frame rate of the BVH and glTF files (default 120)")
     s.set_defaults(run=cmd_simulate)
+
+    q = sub.add_parser("pose", help="a start squat in static equilibrium")
+    q.add_argument("--squat", type=_percent("--squat", 80, 130), default=100.0,
+                   help="BCM height in %% of the typical squat's (80..130, lower is deeper; default 100)")
+    q.add_argument("--json", action="store_true", help="print joint angles (deg), BCM height, holding activations")
+    q.add_argument("--png", help="render the posture to this PNG file")
+    q.set_defaults(run=cmd_pose)
+
+    o = sub.add_parser("optimize", help="optimal excitation pattern: maximal or target-height jump")
+    o.add_argument("--squat", type=_percent("--squat", 80, 130), default=100.0,
+                   help="start squat: BCM height in %% of the typical squat's (80..130, default 100)")
+    o.add_argument("--height", type=_percent("--height", 50, 100), default=100.0,
+                   help="jump height in %% of the maximal jump from that start (50..100, default 100 = maximal)")
+    o.add_argument("--optimizer", choices=["cma", "bremermann"], default="cma", help="default cma (CMA-ES)")
+    o.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    o.add_argument("--budget", type=int, default=None, help="simulations (default 2000)")
+    o.add_argument("--out", required=True,
+                   help="pattern JSON to write; OUT.checkpoint.pkl lets an interrupted run resume")
+    o.add_argument("--json", action="store_true", help="print the jump metrics of the result as JSON")
+    o.add_argument("--max-height", type=float, default=None,
+                   help="known maximal flight height (m) from that start, for --height < 100")
+    o.add_argument("--threads", type=int, default=None, help="simulation threads (default: all cores)")
+    o.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    o.set_defaults(run=cmd_optimize)
     return p
 
 

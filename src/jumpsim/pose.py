@@ -250,3 +250,49 @@ def standing_bcm_height(model: mujoco.MjModel | None = None) -> float:
     """BCM height of the upright posture (every joint angle 0) resting on its loaded contact springs."""
     model = model or build()
     return _standing(float(model.opt.timestep))
+
+
+SQUAT_PERCENT_RANGE = (80.0, 130.0)
+_KNEE_SEARCH_DEG = (30.0, 135.0)
+_BCM_TOLERANCE_M = 0.001
+
+
+def _family_bcm_height(knee_flexion_deg: float, model: mujoco.MjModel) -> float:
+    """BCM height of the posture family at this knee flexion (kinematics and loaded springs only)."""
+    post = _Posture(model, -math.radians(knee_flexion_deg))
+    post.family()
+    return float(post.data.subtree_com[post.hat, 2])
+
+
+@functools.cache
+def _start_state(squat_percent: float, timestep: float) -> StartState:
+    model = build(timestep)
+    if squat_percent == 100.0:
+        return _typical(timestep)
+    target = squat_percent / 100.0 * _typical(timestep).bcm[2]
+    lo, hi = _KNEE_SEARCH_DEG
+    knee = brentq(lambda k: _family_bcm_height(k, model) - target, lo, hi, xtol=1e-4)
+    state = _solve(knee, model)
+    for _ in range(3):  # settling on the feet moves the BCM a little: correct the knee angle
+        miss = state.bcm[2] - target
+        if abs(miss) < _BCM_TOLERANCE_M:
+            return state
+        slope = (_family_bcm_height(knee + 1.0, model) - _family_bcm_height(knee - 1.0, model)) / 2.0
+        knee -= miss / slope
+        state = _solve(knee, model)
+    if abs(state.bcm[2] - target) >= _BCM_TOLERANCE_M:
+        raise EquilibriumError(f"squat {squat_percent}%: BCM {state.bcm[2]:.4f} m, wanted {target:.4f} m")
+    return state
+
+
+def start_state(squat_percent: float = 100.0, model: mujoco.MjModel | None = None) -> StartState:
+    """The start squat whose BCM height is squat_percent of the typical squat's (80..130%; lower is
+    deeper), in static equilibrium. The posture family is one-parameter (the knee flexion); the
+    knee angle that gives the requested BCM height is found by root finding."""
+    lo, hi = SQUAT_PERCENT_RANGE
+    if isinstance(squat_percent, bool) or not isinstance(squat_percent, (int, float)) or not math.isfinite(squat_percent):
+        raise ValueError(f"squat_percent = {squat_percent!r}: must be a number in [{lo:g}, {hi:g}] %")
+    if not lo <= squat_percent <= hi:
+        raise ValueError(f"squat_percent = {squat_percent!r}: out of range, allowed [{lo:g}, {hi:g}] %")
+    model = model or build()
+    return _start_state(float(squat_percent), float(model.opt.timestep))

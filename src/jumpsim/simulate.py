@@ -98,8 +98,9 @@ def simulate_many(patterns: list[Pattern], start: StartState | None = None,
     times = np.arange(nstep) * model.opt.timestep
     controls = np.stack([p.excitation(times, start.holding) for p in patterns])
     init = start.physics_state(model)
-    datas = [mujoco.MjData(model) for _ in range(max(1, nthread))]
-    with rollout.Rollout(nthread=nthread if len(patterns) > 1 else 0) as pool:
+    threads = nthread if len(patterns) > 1 else 0
+    datas = [mujoco.MjData(model) for _ in range(max(1, threads))]
+    with rollout.Rollout(nthread=threads) as pool:
         state, sensor = pool.rollout(model, datas, init[None, :], controls, nstep=nstep)
     # MuJoCo resets an unstable simulation (bad acceleration) to the model's default state: a reset
     # shows as time starting again, a divergence as non-finite numbers

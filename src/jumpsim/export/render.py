@@ -231,3 +231,13 @@ def comparison_filmstrip(trajs: list[Trajectory], labels: list[str], model: mujo
             frames = render_frames(traj, model, times, width, height, progress, renderer=r)
             strips.append(filmstrip_image(frames, times, per_row=len(filmstrip_times(duration, dt))))
     return comparison_image(strips, labels)
+
+
+def pose_image(model: mujoco.MjModel, state, width: int = 480, height: int = 480) -> np.ndarray:
+    """A side view (RGB) of a start posture, muscles coloured by their holding activation."""
+    from jumpsim.model import muscle_names
+    from jumpsim.muscles import both_legs
+    with JumpRenderer(model, width, height) as r:
+        r.camera.lookat[:] = (float(state.bcm[0]), 0.0, 0.75)
+        r.camera.distance = 2.4
+        return r.frame(state.qpos, both_legs(state.holding), muscle_names(), np.asarray([state.bcm]))

@@ -1,0 +1,48 @@
+"""Start postures from the squat parameter: BCM height, equilibrium, holding still, errors."""
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from jumpsim.pattern import Pattern
+from jumpsim.pose import start_state
+from jumpsim.simulate import simulate
+
+
+@pytest.mark.parametrize("percent", [80.0, 130.0])
+def test_extreme_squats_hold_still_at_the_requested_height(percent, squat, model):
+    state = start_state(percent, model)
+    assert state.bcm[2] == pytest.approx(percent / 100 * squat.bcm[2], abs=0.001)
+    assert state.residual_nm < 1e-3
+    traj = simulate(Pattern.holding(), state, duration=0.3, model=model)
+    assert np.linalg.norm(traj.bcm_pos - traj.bcm_pos[0], axis=1).max() < 0.002
+    for j in range(1, model.njnt):  # every angle inside its range
+        lo, hi = model.jnt_range[j]
+        assert lo <= state.qpos[model.jnt_qposadr[j]] <= hi
+
+
+def test_deeper_squats_flex_the_knees_more(model):
+    assert start_state(80.0, model).knee_flexion_deg > 100 > 60 > start_state(130.0, model).knee_flexion_deg
+
+
+@pytest.mark.parametrize("bad", [79.9, 130.1, float("nan"), "90"])
+def test_out_of_range_squat_names_the_range(bad):
+    with pytest.raises(ValueError, match=r"\[80, 130\]"):
+        start_state(bad)
+
+
+def test_pose_cli_json_and_png(tmp_path):
+    png = tmp_path / "squat.png"
+    res = subprocess.run([sys.executable, "-m", "jumpsim.cli", "pose", "--squat", "100", "--json", "--png", str(png)],
+                         capture_output=True, text=True)
+    assert res.returncode == 0, res.stderr
+    info = json.loads(res.stdout)
+    assert info["joint_angles_deg"]["knee_angle_r"] == pytest.approx(-95.0)
+    assert 0.6 < info["bcm_height_m"] < 0.8 and len(info["holding_activation"]) == 13
+    import imageio.v3 as iio
+    img = iio.imread(png)
+    assert img.shape[2] == 3 and img.std() > 10  # a picture, not a blank
+    bad = subprocess.run([sys.executable, "-m", "jumpsim.cli", "pose", "--squat", "140"], capture_output=True, text=True)
+    assert bad.returncode == 2 and "[80, 130]" in bad.stderr
