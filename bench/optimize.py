@@ -26,7 +26,7 @@ def throughput(nthread, population=14, repeats=3) -> dict:
     from jumpsim.model import build
     from jumpsim.optimize.objectives import MaxHeight
     from jumpsim.optimize.run import naive_start
-    from jumpsim.optimize.startstate import start_state
+    from jumpsim.pose import start_state
     from jumpsim.pattern import Pattern
     model = build()
     obj = MaxHeight(start_state(100.0, model), model=model, nthread=nthread)
@@ -48,7 +48,7 @@ def shipped_reference() -> tuple[float | None, str]:
     from importlib import resources
 
     from jumpsim.optimize.objectives import MaxHeight
-    from jumpsim.optimize.startstate import start_state
+    from jumpsim.pose import start_state
     from jumpsim.pattern import Pattern
     best, source = None, ""
     obj = MaxHeight(start_state(100.0))
@@ -73,7 +73,7 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
 
     from jumpsim.optimize import optimize
-    from jumpsim.optimize.startstate import start_state
+    from jumpsim.pose import start_state
     start_state(100.0)  # solve (and cache) the start posture outside the timings
     if args.throughput:
         print(json.dumps(throughput(args.nthread)), flush=True)

@@ -34,7 +34,7 @@ from jumpsim.optimize.bremermann import minimize_bremermann
 from jumpsim.optimize.checkpoint import Checkpointer, atomic_write_json, checkpoint_path
 from jumpsim.optimize.cmaes import minimize_cma
 from jumpsim.optimize.objectives import MaxHeight, TargetHeight, simulate_robust
-from jumpsim.optimize.startstate import start_state
+from jumpsim.pose import start_state
 from jumpsim.pattern import Pattern
 from jumpsim.simulate import DEFAULT_DURATION_S
 
