@@ -111,7 +111,7 @@ def test_analytic_checkpoint_resume_equals_uninterrupted(minimize, tmp_path):
 
 @pytest.fixture(scope="module")
 def start():
-    from jumpsim.optimize.startstate import start_state
+    from jumpsim.pose import start_state
     return start_state(100.0)
 
 
