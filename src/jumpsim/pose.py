@@ -1,15 +1,16 @@
 """Start postures in static equilibrium.
 
-    from jumpsim.pose import typical_squat
+    from jumpsim.pose import typical_squat, start_state
     start = typical_squat()        # StartState: qpos, muscle states, holding activations
+    deep = start_state(80)         # BCM at 80% of the typical squat's height
 
-The typical squat: knees flexed TYPICAL_KNEE_FLEXION_DEG, both legs alike. Its other angles (hip
-flexion, adduction, rotation, ankle, subtalar, toes) and the 13 holding activations are one static
-optimization: least squared activations, with the leg DOFs' residual moments driven to zero
-(weighted least squares, scipy), and a weak prior for the posture family: heels flat (heel and
-forefoot level) and the trunk parallel to the shanks. Inside it, for every trial posture, the pelvis
-height and the trunk lean are solved so that the contact springs carry the body weight at their
-loaded depth with the BCM above the centre of pressure; every CE is at muscle-tendon equilibrium.
+A posture of the family is fixed by its knee flexion (both legs alike): kinematically, the heels and
+forefeet are level, the trunk (hip centre -> HAT COM) is parallel to the shanks and the BCM is above
+the middle of the feet (`_Posture.family`). Then one static optimization (scipy SLSQP, `hold`)
+finds the 13 holding activations with the least sum of squares and, with them, how the body settles
+on its feet (pelvis height on the loaded springs, trunk lean near the family's, ankle, subtalar and
+toe angles, hip adduction and rotation near 0) such that every generalized force balances; every CE
+is at muscle-tendon equilibrium.
 """
 from __future__ import annotations
 
@@ -20,7 +21,6 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 from scipy.optimize import brentq, least_squares, minimize
-from scipy.optimize import root as root_finding
 
 from jumpsim import native
 from jumpsim.model import GROUPS, LEG_DOFS, SIDES, build
@@ -36,6 +36,7 @@ _SETTLING_SPAN = np.array([0.02, 0.3, 0.05, 0.15, 0.3, 0.3, 0.4])
 # The posture keeps to the family: a deviation of this size (rad) costs as much as one muscle fully
 # active. Trunk lean from the family; hip adduction and rotation from 0 (knees over the feet).
 _PRIOR_RAD = {"lean": 0.05, "hip_adduction": 0.1, "hip_rotation": 0.1}
+# equilibrium residuals: the foot joints' as lever-arm errors of the foot load, the others' in 10 N m
 _FOOT_DOFS = ("ankle_angle", "subtalar_angle", "mtp_angle")
 _MUSCLE_DOFS = ("hip_flexion", "hip_adduction", "hip_rotation", "knee_angle")
 _RESIDUAL_TOLERANCE_NM = 1e-3
