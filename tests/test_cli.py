@@ -40,6 +40,10 @@ def test_simulate_json_and_out(pattern_file, tmp_path, capsys):
     assert npz["muscle_force"].shape == (n, 26) and len(npz["muscle_names"]) == 26
     assert npz["qpos"].shape[0] == n and npz["bcm_pos"].shape == (n, 3) and npz["bcm_vel"].shape == (n, 3)
     assert json.loads((out / "summary.json").read_text()) == summary
+    # segmental power per group (W), the rate of change of each group's mechanical energy
+    assert list(npz["segment_power_groups"]) == ["HAT", "thighs", "shanks", "feet"]
+    assert npz["segment_power"].shape == (n, 4) and np.isfinite(npz["segment_power"]).all()
+    assert npz["segment_power"][: n // 3].max() > 100  # the push-off delivers hundreds of W
 
 
 @pytest.mark.parametrize("text, words", [

@@ -387,7 +387,7 @@ def test_plots_have_titles_units_and_takeoff(run):
 
 
 def test_segment_power_is_the_rate_of_change_of_segment_energy(run):
-    from jumpsim.export.plots import SEGMENT_GROUPS, segment_energy, segment_power
+    from jumpsim.metrics import SEGMENT_GROUPS, segment_energy, segment_power
     traj, model = _truncated(run["traj"], 400), run["model"]
     e = segment_energy(traj, model)
     total = sum(e.values())

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass
 
+import mujoco
 import numpy as np
 
 from jumpsim.model import GROUPS
@@ -16,6 +17,8 @@ from jumpsim.simulate import Trajectory
 TAKEOFF_GRF_FRACTION = 0.01
 MOVEMENT_THRESHOLD_M = 0.001
 FORCE_ONSET_FRACTION = 0.25
+SEGMENT_GROUPS = {"HAT": ("HAT",), "thighs": ("thigh_l", "thigh_r"), "shanks": ("shank_l", "shank_r"),
+                  "feet": ("foot_l", "foot_r", "toes_l", "toes_r")}
 
 
 @dataclass
@@ -86,3 +89,34 @@ def metrics(traj: Trajectory, standing_bcm_height_m: float | None = None) -> Jum
         bcm_height_at_peak_grf_m=float(z[peak]),
         force_onset_order=force_onset_order(traj, end),
     )
+
+
+def segment_energy(traj: Trajectory, model: mujoco.MjModel) -> dict[str, np.ndarray]:
+    """Mechanical energy (J) of every body, per step: 1/2 m v_com^2 + 1/2 w^T I w + m g z_com."""
+    data = mujoco.MjData(model)
+    g = traj.gravity
+    n = len(traj.time)
+    energy = np.zeros((n, model.nbody))
+    vel = np.zeros(6)
+    for k in range(n):
+        data.qpos[:] = traj.qpos[k]
+        data.qvel[:] = traj.qvel[k]
+        mujoco.mj_kinematics(model, data)
+        mujoco.mj_comPos(model, data)
+        mujoco.mj_comVel(model, data)
+        for b in range(1, model.nbody):
+            mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_BODY, b, vel, 0)  # at the COM, world axes
+            w, v = vel[:3], vel[3:]
+            rot = data.ximat[b].reshape(3, 3)
+            i_world = rot @ np.diag(model.body_inertia[b]) @ rot.T
+            m = model.body_mass[b]
+            energy[k, b] = 0.5 * m * v @ v + 0.5 * w @ i_world @ w + m * g * data.xipos[b, 2]
+    names = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, b) for b in range(model.nbody)]
+    return {names[b]: energy[:, b] for b in range(1, model.nbody)}
+
+
+def segment_power(traj: Trajectory, model: mujoco.MjModel) -> dict[str, np.ndarray]:
+    """Power (W) per segment group (HAT, thighs, shanks, feet incl. toes): the rate of change of its
+    mechanical energy (the paper's segmental power; its figure 3)."""
+    e = segment_energy(traj, model)
+    return {grp: np.gradient(sum(e[b] for b in bodies), traj.time) for grp, bodies in SEGMENT_GROUPS.items()}

@@ -4,7 +4,7 @@
     paths = write_outputs(traj, out_dir, formats={"bvh", "glb"}, metrics=m.to_dict(), fps=120)
 
 Formats (FORMATS) and the files each writes into out_dir:
-    npz    trajectory.npz                    every array of the Trajectory
+    npz    trajectory.npz                    every array of the Trajectory, and segment_power (n, 4) W
     bvh    jump.bvh                          skeleton animation (Y up, cm, Z-X-Y Euler), see export.bvh
     glb    jump.glb                          glTF 2.0 binary, node per segment, see export.gltf
     mot    coordinates.mot, grf.mot, grf_external_loads.xml   OpenSim (gait2392 names), see export.opensim
@@ -94,14 +94,18 @@ def write_outputs(traj: Trajectory, out_dir, formats: set[str] | None = None, me
         raise ExportError(f"--fps {fps!r}: must be a frame rate in (0, 1000] Hz")
     out = _prepare(out_dir)
     paths: dict = {}
+    from jumpsim.model import build
+    model = model or build()
     if "npz" in formats:
+        from jumpsim.metrics import segment_power
+        power = segment_power(traj, model)
+        arrays = {**traj.arrays(), "segment_power": np.stack(list(power.values()), axis=1),
+                  "segment_power_groups": np.array(list(power))}
+
         def npz(tmp):
             with open(tmp, "wb") as f:
-                np.savez_compressed(f, **traj.arrays())
+                np.savez_compressed(f, **arrays)
         paths["npz"] = atomic_write(out / "trajectory.npz", npz)
-    if formats - {"npz"}:
-        from jumpsim.model import build
-        model = model or build()
     if formats & {"bvh", "glb"}:
         from jumpsim.export.motion import Motion
         motion = Motion.from_trajectory(traj, fps, model)

@@ -3,9 +3,7 @@ time and vs BCM height, segmental power vs relative ground-contact time (the pap
 13 muscle groups' excitation, activation and force, BCM height and vertical velocity. Take-off is
 marked on every time axis.
 
-segment_power(traj, model) lives here until the trajectory carries its own: the rate of change of
-each segment group's mechanical energy (translational and rotational kinetic plus potential), from
-MuJoCo's forward kinematics and velocities at every step.
+The segmental power is jumpsim.metrics.segment_power (re-exported here).
 """
 from __future__ import annotations
 
@@ -19,43 +17,11 @@ import matplotlib.pyplot as plt  # noqa: E402
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
-from jumpsim.metrics import takeoff_index  # noqa: E402
+from jumpsim.metrics import SEGMENT_GROUPS, segment_energy, segment_power, takeoff_index  # noqa: E402,F401
 from jumpsim.model import GROUPS, SIDES  # noqa: E402
 from jumpsim.simulate import Trajectory  # noqa: E402
 
-SEGMENT_GROUPS = {"HAT": ("HAT",), "thighs": ("thigh_l", "thigh_r"), "shanks": ("shank_l", "shank_r"),
-                  "feet": ("foot_l", "foot_r", "toes_l", "toes_r")}
 PLOTS = ("joint_angles", "grf", "segment_power", "muscles", "bcm")
-
-
-def segment_energy(traj: Trajectory, model: mujoco.MjModel) -> dict[str, np.ndarray]:
-    """Mechanical energy (J) of every body, per step: 1/2 m v_com^2 + 1/2 w^T I w + m g z_com."""
-    data = mujoco.MjData(model)
-    g = traj.gravity
-    n = len(traj.time)
-    energy = np.zeros((n, model.nbody))
-    vel = np.zeros(6)
-    for k in range(n):
-        data.qpos[:] = traj.qpos[k]
-        data.qvel[:] = traj.qvel[k]
-        mujoco.mj_kinematics(model, data)
-        mujoco.mj_comPos(model, data)
-        mujoco.mj_comVel(model, data)
-        for b in range(1, model.nbody):
-            mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_BODY, b, vel, 0)  # at the COM, world axes
-            w, v = vel[:3], vel[3:]
-            rot = data.ximat[b].reshape(3, 3)
-            i_world = rot @ np.diag(model.body_inertia[b]) @ rot.T
-            m = model.body_mass[b]
-            energy[k, b] = 0.5 * m * v @ v + 0.5 * w @ i_world @ w + m * g * data.xipos[b, 2]
-    names = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, b) for b in range(model.nbody)]
-    return {names[b]: energy[:, b] for b in range(1, model.nbody)}
-
-
-def segment_power(traj: Trajectory, model: mujoco.MjModel) -> dict[str, np.ndarray]:
-    """Power (W) per segment group (HAT, thighs, shanks, feet incl. toes): d/dt of its mechanical energy."""
-    e = segment_energy(traj, model)
-    return {grp: np.gradient(sum(e[b] for b in bodies), traj.time) for grp, bodies in SEGMENT_GROUPS.items()}
 
 
 def _takeoff(ax, t_off, label=True) -> None:
