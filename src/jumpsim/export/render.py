@@ -164,7 +164,7 @@ def write_gif(path: Path, frames: np.ndarray, fps: float) -> None:
     iio.imwrite(path, list(frames), extension=".gif", duration=int(round(1000.0 / fps)), loop=0)
 
 
-def _label(img: np.ndarray, text: str, scale: int = 1) -> np.ndarray:
+def label_image(img: np.ndarray, text: str, scale: int = 1) -> np.ndarray:
     im = Image.fromarray(img)
     draw = ImageDraw.Draw(im)
     try:
@@ -190,7 +190,7 @@ def filmstrip_times(duration: float, dt: float = DEFAULT_FILMSTRIP_DT) -> np.nda
 def filmstrip_image(frames: np.ndarray, times: np.ndarray, per_row: int = 13, title: str | None = None
                     ) -> np.ndarray:
     """Cropped frames, each labelled with its time in ms, in rows of per_row."""
-    tiles = [_label(_crop(f), f"{1000 * t:.0f} ms") for f, t in zip(frames, times)]
+    tiles = [label_image(_crop(f), f"{1000 * t:.0f} ms") for f, t in zip(frames, times)]
     h, w = tiles[0].shape[:2]
     rows = []
     for i in range(0, len(tiles), per_row):
@@ -200,7 +200,7 @@ def filmstrip_image(frames: np.ndarray, times: np.ndarray, per_row: int = 13, ti
     img = np.vstack(rows)
     if title:
         band = np.full((max(18, h // 12), img.shape[1], 3), 255, np.uint8)
-        img = np.vstack([_label(band, title), img])
+        img = np.vstack([label_image(band, title), img])
     return img
 
 
@@ -211,7 +211,7 @@ def comparison_image(strips: list[np.ndarray], labels: list[str]) -> np.ndarray:
     for s, lab in zip(strips, labels):
         s = np.hstack([s, np.full((s.shape[0], width - s.shape[1], 3), 255, np.uint8)])
         band = np.full((max(18, s.shape[0] // 14), width, 3), 255, np.uint8)
-        rows += [_label(band, lab), s]
+        rows += [label_image(band, lab), s]
     return np.vstack(rows)
 
 
@@ -238,6 +238,6 @@ def pose_image(model: mujoco.MjModel, state, width: int = 480, height: int = 480
     from jumpsim.model import muscle_names
     from jumpsim.muscles import both_legs
     with JumpRenderer(model, width, height) as r:
-        r.camera.lookat[:] = (float(state.bcm[0]), 0.0, 0.75)
+        r.camera.lookat[:] = (float(state.bcm[0]), 0.0, 0.5 * (float(state.bcm[2]) + 0.9))  # feet to head
         r.camera.distance = 2.4
         return r.frame(state.qpos, both_legs(state.holding), muscle_names(), np.asarray([state.bcm]))
