@@ -62,12 +62,6 @@ def equilibrium_fiber_lengths(table: MuscleTable, l_mtu: np.ndarray, activation:
                      for p, l, a in zip(table.params, l_mtu, activation)])
 
 
-def tendon_forces(table: MuscleTable, l_mtu: np.ndarray, l_ce: np.ndarray) -> np.ndarray:
-    lib = native.load()
-    return np.array([lib.jumpsim_tendon_force(native.doubles(p), float(l), float(c))
-                     for p, l, c in zip(table.params, l_mtu, l_ce)])
-
-
 def both_legs(per_group: np.ndarray) -> np.ndarray:
     """A per-group value (13) for every muscle (26, actuator order: left groups, then right)."""
     per_group = np.asarray(per_group, float)
