@@ -258,11 +258,20 @@ def test_target_height_run_writes_pattern_with_provenance(tmp_path):
     Pattern.from_dict(doc)
 
 
-def test_target_height_without_a_known_maximum_optimizes_it_first(tmp_path):
+def test_target_height_without_a_known_maximum_optimizes_it_first(tmp_path, monkeypatch):
+    from jumpsim.optimize import run as run_module
+    monkeypatch.setattr(run_module, "_shipped_max_pattern", lambda squat: None)  # as if none were shipped
     out = tmp_path / "sub.json"
     res = optimize(height_percent=80, optimizer="cma", seed=0, budget=13, out=out, **FAST)
     stage = json.loads((tmp_path / "sub.json.max_height.json").read_text())
     assert stage["provenance"]["objective"] == "max_height"
+    assert res.provenance["objective"] == "target_height" and res.target_flight_height_m is not None
+
+
+def test_target_height_uses_the_shipped_maximal_pattern(tmp_path):
+    out = tmp_path / "sub.json"
+    res = optimize(height_percent=80, optimizer="cma", seed=0, budget=13, out=out, **FAST)
+    assert not (tmp_path / "sub.json.max_height.json").exists()
     assert res.provenance["objective"] == "target_height" and res.target_flight_height_m is not None
 
 
