@@ -23,6 +23,7 @@ import numpy as np
 from scipy.optimize import brentq, least_squares, minimize
 
 from jumpsim import native
+from jumpsim.checks import number_in
 from jumpsim.model import GROUPS, LEG_DOFS, SIDES, build
 from jumpsim.muscles import MuscleTable, both_legs, equilibrium_fiber_lengths, geometry
 
@@ -234,9 +235,8 @@ def _typical(timestep: float) -> StartState:
 
 
 def typical_squat(model: mujoco.MjModel | None = None) -> StartState:
-    """The typical start squat (100%) in static equilibrium."""
-    model = model or build()
-    return _typical(float(model.opt.timestep))
+    """The typical start squat (100%) in static equilibrium: start_state(100)."""
+    return start_state(100.0, model)
 
 
 @functools.cache
@@ -290,10 +290,6 @@ def start_state(squat_percent: float = 100.0, model: mujoco.MjModel | None = Non
     """The start squat whose BCM height is squat_percent of the typical squat's (80..130%; lower is
     deeper), in static equilibrium. The posture family is one-parameter (the knee flexion); the
     knee angle that gives the requested BCM height is found by root finding."""
-    lo, hi = SQUAT_PERCENT_RANGE
-    if isinstance(squat_percent, bool) or not isinstance(squat_percent, (int, float)) or not math.isfinite(squat_percent):
-        raise ValueError(f"squat_percent = {squat_percent!r}: must be a number in [{lo:g}, {hi:g}] %")
-    if not lo <= squat_percent <= hi:
-        raise ValueError(f"squat_percent = {squat_percent!r}: out of range, allowed [{lo:g}, {hi:g}] %")
+    percent = number_in("squat_percent", squat_percent, *SQUAT_PERCENT_RANGE, "%")
     model = model or build()
-    return _start_state(float(squat_percent), float(model.opt.timestep))
+    return _start_state(percent, float(model.opt.timestep))

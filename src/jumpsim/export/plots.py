@@ -3,7 +3,7 @@ time and vs BCM height, segmental power vs relative ground-contact time (the pap
 13 muscle groups' excitation, activation and force, BCM height and vertical velocity. Take-off is
 marked on every time axis.
 
-The segmental power is jumpsim.metrics.segment_power (re-exported here).
+The segmental power comes from jumpsim.metrics.segment_power.
 """
 from __future__ import annotations
 
@@ -17,7 +17,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
-from jumpsim.metrics import SEGMENT_GROUPS, segment_energy, segment_power, takeoff_index  # noqa: E402,F401
+from jumpsim.metrics import segment_power, takeoff_index  # noqa: E402
 from jumpsim.model import GROUPS, SIDES  # noqa: E402
 from jumpsim.simulate import Trajectory  # noqa: E402
 

@@ -19,7 +19,6 @@ written (atomically: the pattern, a description and the provenance).
 from __future__ import annotations
 
 import json
-import math
 import os
 from dataclasses import dataclass, field
 from importlib import resources
@@ -34,11 +33,12 @@ from jumpsim.optimize.bremermann import minimize_bremermann
 from jumpsim.optimize.checkpoint import Checkpointer, atomic_write_json, checkpoint_path
 from jumpsim.optimize.cmaes import minimize_cma
 from jumpsim.optimize.objectives import MaxHeight, TargetHeight, simulate_robust
-from jumpsim.pose import start_state
+from jumpsim.checks import number_in
+from jumpsim.pose import SQUAT_PERCENT_RANGE, start_state
 from jumpsim.pattern import Pattern
 from jumpsim.simulate import DEFAULT_DURATION_S
 
-SQUAT_RANGE = (80.0, 130.0)
+SQUAT_RANGE = SQUAT_PERCENT_RANGE
 HEIGHT_RANGE = (50.0, 100.0)
 OPTIMIZERS = ("cma", "bremermann")
 DEFAULT_BUDGET = 2000
@@ -81,18 +81,9 @@ def shipped_max_pattern_name(squat_percent: float) -> str:
     return f"max_height_squat{squat_percent:g}.json"
 
 
-def _number(name: str, value, lo: float, hi: float, unit: str = "%") -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)) \
-            or not math.isfinite(value):
-        raise ValueError(f"{name} = {value!r}: must be a number in [{lo:g}, {hi:g}]{unit}")
-    if not lo <= value <= hi:
-        raise ValueError(f"{name} = {value!r}: out of range, allowed [{lo:g}, {hi:g}]{unit}")
-    return float(value)
-
-
 def _validate(squat_percent, height_percent, optimizer, seed, budget, out, nthread, max_height_m, duration):
-    squat = _number("squat_percent", squat_percent, *SQUAT_RANGE)
-    height = _number("height_percent", height_percent, *HEIGHT_RANGE)
+    squat = number_in("squat_percent", squat_percent, *SQUAT_RANGE, "%")
+    height = number_in("height_percent", height_percent, *HEIGHT_RANGE, "%")
     if optimizer not in OPTIMIZERS:
         raise ValueError(f"optimizer = {optimizer!r}: allowed {' | '.join(OPTIMIZERS)}")
     seed = check_seed(seed)
@@ -100,10 +91,10 @@ def _validate(squat_percent, height_percent, optimizer, seed, budget, out, nthre
     if nthread is not None and (isinstance(nthread, bool) or not isinstance(nthread, int) or nthread < 0):
         raise ValueError(f"nthread = {nthread!r}: must be a non-negative integer (or None for all cores)")
     if max_height_m is not None:
-        max_height_m = _number("max_height_m", max_height_m, 0.0, 3.0, " m")
+        max_height_m = number_in("max_height_m", max_height_m, 0.0, 3.0, " m")
         if max_height_m <= 0:
             raise ValueError(f"max_height_m = {max_height_m!r}: must be a positive flight height in metres")
-    duration = _number("duration", duration, 0.05, 5.0, " s")
+    duration = number_in("duration", duration, 0.05, 5.0, " s")
     if out is not None:
         parent = Path(out).resolve().parent
         if not parent.is_dir():
