@@ -11,7 +11,11 @@ from jumpsim.optimize import (CheckpointError, MaxHeight, TargetHeight, minimize
 from jumpsim.optimize import objectives as objectives_module
 from jumpsim.optimize.bremermann import quartic_coefficients, stationary_points
 from jumpsim.optimize.checkpoint import Checkpointer, checkpoint_path
-from jumpsim.optimize.objectives import PENALTY_PER_M, TOLERANCE_M, UNSTABLE_SCORE_MAX
+from jumpsim.optimize.objectives import (OFF_SAGITTAL_APEX_M_PER_DEG, OFF_SAGITTAL_LIMIT_DEG,
+                                         OFF_SAGITTAL_MISS_M_PER_DEG, PENALTY_PER_M, TOLERANCE_M,
+                                         UNSTABLE_SCORE_MAX)
+from jumpsim.metrics import OFF_SAGITTAL_DOFS
+from jumpsim.model import build
 from jumpsim.pattern import Pattern
 
 SHORT = 0.45
@@ -115,16 +119,27 @@ def start():
     return start_state(100.0)
 
 
+def weak_start() -> Pattern:
+    """The naive squat jump at half its magnitudes: a start any optimizer step can improve on."""
+    from jumpsim.optimize.run import naive_start
+    naive = naive_start()
+    return Pattern(naive.onset, naive.offset, 0.5 * naive.magnitude)
+
+
 @pytest.mark.parametrize("optimizer", ["cma", "bremermann"])
 def test_optimizers_improve_the_apex_height(optimizer):
-    res = optimize(optimizer=optimizer, seed=0, budget=40, **FAST)
+    res = optimize(optimizer=optimizer, seed=0, budget=40, x0=weak_start(), x0_label="weak", **FAST)
     start_score = res.history[0]["best_score"]  # the starting pattern, evaluated first
     assert res.history[0]["evaluations"] == 1
     assert res.score < start_score
-    assert res.metrics["apex_bcm_height_m"] == pytest.approx(-res.score, abs=1e-12)
+    # the score is -apex plus 1 cm per degree of leg twist beyond the off-sagittal limit
+    excess = max(res.metrics["off_sagittal_excursion_deg"] - OFF_SAGITTAL_LIMIT_DEG, 0.0)
+    assert res.metrics["apex_bcm_height_m"] == pytest.approx(-res.score + OFF_SAGITTAL_APEX_M_PER_DEG * excess,
+                                                             abs=1e-12)
     assert res.evaluations <= 40
     assert res.provenance == {"objective": "max_height", "squat_percent": 100.0, "height_percent": 100.0,
                               "optimizer": optimizer, "seed": 0, "evaluations": res.evaluations,
+                              "start": "weak", "flight_height_m": res.metrics["flight_height_m"],
                               "version": res.provenance["version"]}
     lo, hi = Pattern.bounds()
     v = res.pattern.vector()
@@ -133,9 +148,7 @@ def test_optimizers_improve_the_apex_height(optimizer):
 
 @pytest.mark.parametrize("optimizer", ["cma", "bremermann"])
 def test_seeds_reproduce_bit_identical_results(optimizer):
-    a = optimize(optimizer=optimizer, seed=7, budget=25, **FAST)
-    b = optimize(optimizer=optimizer, seed=7, budget=25, **FAST)
-    c = optimize(optimizer=optimizer, seed=8, budget=25, **FAST)
+    a, b, c = (optimize(optimizer=optimizer, seed=s, budget=25, x0=weak_start(), **FAST) for s in (7, 7, 8))
     assert np.array_equal(a.pattern.vector(), b.pattern.vector()) and a.score == b.score
     assert [h["best_score"] for h in a.history] == [h["best_score"] for h in b.history]
     assert not np.array_equal(a.pattern.vector(), c.pattern.vector())
@@ -192,7 +205,7 @@ def test_unstable_simulations_score_badly_but_finitely(start, monkeypatch):
 class FakeJump:
     """A synthetic trajectory: the feet leave the ground at sample k with vertical BCM velocity v."""
 
-    def __init__(self, v, k=150, n=200, dt=0.001, activation=0.5, top=0.9):
+    def __init__(self, v, k=150, n=200, dt=0.001, activation=0.5, top=0.9, twist_deg=0.0):
         self.time, self.timestep, self.gravity, self.body_weight_n = np.arange(n) * dt, dt, 9.81, 700.0
         self.grf = np.zeros((n, 2, 3))
         self.grf[:k if k is not None else n, :, 2] = 400.0
@@ -202,6 +215,14 @@ class FakeJump:
         if k is not None:
             self.bcm_vel[k, 2] = v
         self.activation = np.full((n, 26), activation)
+        self.qpos = np.zeros((n, build().nq))
+        self.qpos[:, self.twist_adr()] = np.radians(twist_deg) * np.clip(np.linspace(0.0, 2.0, n), 0.0, 1.0)[:, None]
+
+    @staticmethod
+    def twist_adr():
+        """qpos addresses of the off-sagittal DOFs (hip adduction, hip rotation, subtalar; both legs)."""
+        model = build()
+        return [model.jnt_qposadr[model.joint(f"{d}_{s}").id] for d in OFF_SAGITTAL_DOFS for s in "lr"]
 
 
 def test_target_height_penalty_dominates_effort(start):
@@ -210,8 +231,8 @@ def test_target_height_penalty_dominates_effort(start):
     flight = v ** 2 / (2 * 9.81)
     on = TargetHeight(start, flight_height_m=flight, duration=duration)
     e = on.score_trajectory(FakeJump(v))
-    # effort: force-weighted mean of a^2 (0.25) integrated from 0 to take-off (0.150 s)
-    assert e.effort == pytest.approx(0.25 * 0.150) and e.score == pytest.approx(e.effort) and e.took_off
+    # effort: force-weighted mean of a^2 (0.25) integrated over the whole window (0.2 s), not to take-off
+    assert e.effort == pytest.approx(0.25 * 0.200) and e.score == pytest.approx(e.effort) and e.took_off
     assert on.feasible(e.score)
     near = TargetHeight(start, flight_height_m=flight + 0.0009, duration=duration)
     assert near.score_trajectory(FakeJump(v)).score == pytest.approx(e.effort)  # within 1 mm: no penalty
@@ -219,7 +240,7 @@ def test_target_height_penalty_dominates_effort(start):
     lazy = off.score_trajectory(FakeJump(v, activation=0.01)).score
     strong = off.score_trajectory(FakeJump(v, activation=1.0)).score
     assert lazy > duration and not off.feasible(lazy)  # worse than any on-target pattern (effort < duration)
-    assert lazy == pytest.approx(duration + PENALTY_PER_M * (0.005 - TOLERANCE_M) + 0.15 * 1e-4)
+    assert lazy == pytest.approx(duration + PENALTY_PER_M * (0.005 - TOLERANCE_M) + 0.2 * 1e-4)
     assert strong - lazy < 1.0  # effort only breaks ties among violators; 1 mm more miss costs 1
     # order of the infeasible: nearer flight heights, then take-off with no flight, then no take-off
     # ordered by the BCM height reached, then unstable
@@ -228,6 +249,23 @@ def test_target_height_penalty_dominates_effort(start):
     scores.append(off.score_trajectory(None).score)
     assert scores == sorted(scores) and len(set(scores)) == len(scores) and np.isfinite(scores).all()
     assert TargetHeight.from_percent(start, 50, 0.4, duration=duration).target == pytest.approx(0.2)
+
+
+def test_leg_twist_beyond_the_limit_is_penalised(start):
+    limit = OFF_SAGITTAL_LIMIT_DEG
+    obj = MaxHeight(start, duration=0.2)
+    straight = obj.score_trajectory(FakeJump(2.0))
+    assert obj.score_trajectory(FakeJump(2.0, twist_deg=limit - 1)).score == straight.score  # within: free
+    twisted = obj.score_trajectory(FakeJump(2.0, twist_deg=limit + 5))
+    assert twisted.off_sagittal_deg == pytest.approx(limit + 5)
+    assert twisted.score == pytest.approx(straight.score + 5 * OFF_SAGITTAL_APEX_M_PER_DEG)
+    assert obj.score_trajectory(FakeJump(2.0, twist_deg=400)).score < UNSTABLE_SCORE_MAX  # capped, finite
+    v = 2.5
+    on = TargetHeight(start, flight_height_m=v ** 2 / (2 * 9.81), duration=0.2)
+    assert on.feasible(on.score_trajectory(FakeJump(v, twist_deg=limit - 1)).score)
+    e = on.score_trajectory(FakeJump(v, twist_deg=limit + 5))  # 5 degrees count as 5 mm of miss
+    assert not on.feasible(e.score)
+    assert e.score == pytest.approx(0.2 + PENALTY_PER_M * (5 * OFF_SAGITTAL_MISS_M_PER_DEG - TOLERANCE_M) + e.effort)
 
 
 def test_max_height_scores_are_finite_and_ordered(start):

@@ -1,8 +1,13 @@
 """The figures of a jump, from its Trajectory.
 
 Take-off: the first time the total vertical GRF falls below 1% of body weight. Push-off: from the
-first 1 mm of BCM movement to take-off. Flight height: v_takeoff^2 / 2g; apex: BCM height at
+first departure of the total vertical GRF from its start value by 2% of body weight to take-off, as
+force plates time it (onset when the force leaves body weight by a few SD of quiet standing, e.g.
+5 SD in Owen et al. 2014, J Strength Cond Res 28:1552; a simulated stance has no noise, so a fixed
+2% BW). Flight height: v_takeoff^2 / 2g; apex: BCM height at
 take-off plus the flight height (the paper's objective, m g h + m hdot^2 / 2, as a height).
+Off-sagittal excursion: the largest change, on the ground, of hip adduction, hip rotation or subtalar
+angle (either leg) from the start squat (how far the legs twist or the knees move in or out).
 """
 from __future__ import annotations
 
@@ -11,12 +16,15 @@ from dataclasses import asdict, dataclass
 import mujoco
 import numpy as np
 
-from jumpsim.model import GROUPS
+from jumpsim.model import GROUPS, SIDES, build
+from jumpsim.muscles import MuscleTable
 from jumpsim.simulate import Trajectory
 
 TAKEOFF_GRF_FRACTION = 0.01
-MOVEMENT_THRESHOLD_M = 0.001
-FORCE_ONSET_FRACTION = 0.25
+PUSHOFF_GRF_FRACTION = 0.02
+FORCE_ONSET_FRACTION = 0.25   # of a muscle's rise from its holding force to its push-off peak
+FORCE_RISE_MIN_FRACTION = 0.02  # of F_max: a smaller rise is no onset (the muscle was not used)
+OFF_SAGITTAL_DOFS = ("hip_adduction", "hip_rotation", "subtalar_angle")
 SEGMENT_GROUPS = {"HAT": ("HAT",), "thighs": ("thigh_l", "thigh_r"), "shanks": ("shank_l", "shank_r"),
                   "feet": ("foot_l", "foot_r", "toes_l", "toes_r")}
 
@@ -34,6 +42,8 @@ class JumpMetrics:
     peak_vertical_grf_bw: float
     bcm_height_at_peak_grf_m: float
     force_onset_order: list[str]
+    force_onset_s: dict[str, float | None]
+    off_sagittal_excursion_deg: float
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -56,12 +66,34 @@ def apex_height(traj: Trajectory) -> float:
     return float(traj.bcm_pos[k, 2] + max(vz, 0.0) ** 2 / (2 * traj.gravity))
 
 
-def force_onset_order(traj: Trajectory, end: int | None = None) -> list[str]:
-    """Muscle groups (right leg; the legs are alike) sorted by when their force first rises above 25%
-    of its push-off peak."""
-    force = traj.muscle_force[:end if end else None, len(GROUPS):]
-    onset = [int(np.argmax(f >= FORCE_ONSET_FRACTION * f.max())) if f.max() > 0 else len(f) for f in force.T]
-    return [GROUPS[i] for i in np.argsort(onset, kind="stable")]
+def force_onsets(traj: Trajectory, end: int | None = None, f_max: np.ndarray | None = None) -> dict[str, float | None]:
+    """Per muscle group (right leg; the legs are alike), the time (s) its force has risen by 25% of its
+    rise from the start squat's holding force to its push-off peak (up to `end`); None for groups
+    whose force never rises by 2% of F_max (held or switched off: not used to push)."""
+    if f_max is None:
+        f_max = MuscleTable.of(build()).f_max
+    n = len(GROUPS)
+    force = traj.muscle_force[:end, n:]
+    rise = force.max(axis=0) - force[0]
+    used = rise > FORCE_RISE_MIN_FRACTION * np.asarray(f_max)[n:]
+    onset = np.argmax(force - force[0] >= FORCE_ONSET_FRACTION * rise, axis=0)
+    return {g: float(traj.time[onset[i]]) if used[i] else None for i, g in enumerate(GROUPS)}
+
+
+def force_onset_order(onsets: dict[str, float | None]) -> list[str]:
+    """The groups by force onset; the unused ones follow in GROUPS order."""
+    never = float("inf")
+    return sorted(onsets, key=lambda g: never if onsets[g] is None else onsets[g])
+
+
+def off_sagittal_excursion_deg(traj: Trajectory, end: int | None = None) -> float:
+    """Largest |q(t) - q(0)| (deg) of hip adduction, hip rotation and subtalar angle, both legs, up to
+    `end` (default: take-off, or the whole trajectory if it never takes off)."""
+    model = build()
+    adr = [model.jnt_qposadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, f"{dof}_{side}")]
+           for dof in OFF_SAGITTAL_DOFS for side in SIDES]
+    q = traj.qpos[:takeoff_index(traj) if end is None else end, adr]
+    return float(np.degrees(np.abs(q - q[0]).max()))
 
 
 def metrics(traj: Trajectory, standing_bcm_height_m: float | None = None) -> JumpMetrics:
@@ -71,11 +103,12 @@ def metrics(traj: Trajectory, standing_bcm_height_m: float | None = None) -> Jum
     k = takeoff_index(traj)
     end = k if k is not None else len(traj.time)
     z = traj.bcm_pos[:, 2]
-    moved = np.nonzero(np.linalg.norm(traj.bcm_pos - traj.bcm_pos[0], axis=1) > MOVEMENT_THRESHOLD_M)[0]
     fz = traj.grf[:end, :, 2].sum(axis=1)
+    moved = np.nonzero(np.abs(fz - fz[0]) > PUSHOFF_GRF_FRACTION * traj.body_weight_n)[0]
     peak = int(np.argmax(fz))
     vz = float(traj.bcm_vel[k, 2]) if k is not None else None
     flight = max(vz, 0.0) ** 2 / (2 * traj.gravity) if vz is not None else 0.0
+    onsets = force_onsets(traj, end)
     return JumpMetrics(
         took_off=k is not None,
         takeoff_time_s=float(traj.time[k]) if k is not None else None,
@@ -87,7 +120,9 @@ def metrics(traj: Trajectory, standing_bcm_height_m: float | None = None) -> Jum
         takeoff_vertical_velocity_mps=vz,
         peak_vertical_grf_bw=float(fz[peak] / traj.body_weight_n),
         bcm_height_at_peak_grf_m=float(z[peak]),
-        force_onset_order=force_onset_order(traj, end),
+        force_onset_order=force_onset_order(onsets),
+        force_onset_s=onsets,
+        off_sagittal_excursion_deg=off_sagittal_excursion_deg(traj, end),
     )
 
 

@@ -5,6 +5,12 @@ MuJoCo's native threads through `simulate_many`). All scores are minimised and a
     obj = TargetHeight(start, flight_height_m=0.3)  # score = effort, + a dominating penalty off target
     scores = obj(X)                                 # X: (m, 39) pattern vectors -> (m,) scores
 
+Both keep the legs from twisting: an off-sagittal excursion (metrics.off_sagittal_excursion_deg: hip
+adduction, hip rotation, subtalar angle, from the start squat) beyond OFF_SAGITTAL_LIMIT_DEG is a
+violated constraint, penalised per degree. Without it, the 13 symmetric groups leave those DOFs
+loosely controlled and the search gets stuck in jumps whose knees swing in or out and whose legs
+twist into their rotation limits; those are not even higher (the sagittal optimum is higher).
+
 Robustness: if a simulation goes unstable (`SimulationError`), the batch is simulated again without
 the unstable patterns (simulations are independent and bit-identical in any batch), and the
 unstable ones get the finite score `UNSTABLE_SCORE`, worse than any simulated jump.
@@ -16,7 +22,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from jumpsim.metrics import apex_height, takeoff_index
+from jumpsim.metrics import apex_height, off_sagittal_excursion_deg, takeoff_index
 from jumpsim.model import build
 from jumpsim.muscles import MuscleTable
 from jumpsim.pattern import N_PARAMETERS, Pattern
@@ -24,10 +30,14 @@ from jumpsim.simulate import DEFAULT_DURATION_S, SimulationError, Trajectory, si
 
 # Maximal jump: -apex is about -1 m or more, so +1 is worse than any simulated pattern
 UNSTABLE_SCORE_MAX = 1.0
-# Target height: effort (force-weighted mean of a^2, s) < duration; the penalty adds more than that
+# Target height: effort (force-weighted mean of a^2, s) <= duration; the penalty adds more than that
 TOLERANCE_M = 0.001          # |flight height - H| allowed
 PENALTY_PER_M = 1000.0       # 1 per mm of violation beyond the tolerance
 NO_TAKEOFF_REFERENCE_M = 3.0  # a BCM height no jump on the ground reaches (orders non-take-offs)
+OFF_SAGITTAL_LIMIT_DEG = 10.0     # largest hip adduction / hip rotation / subtalar excursion allowed
+OFF_SAGITTAL_APEX_M_PER_DEG = 0.01    # beyond it, per degree: 1 cm of apex (maximal jump)
+OFF_SAGITTAL_MISS_M_PER_DEG = 0.001    # or 1 mm of height miss (target height)
+OFF_SAGITTAL_PENALTY_CAP_DEG = 100.0   # keeps every penalised score better than an unstable one
 
 
 def simulate_robust(patterns: list[Pattern], start, duration: float, model: mujoco.MjModel,
@@ -61,6 +71,13 @@ class Evaluation:
     apex_m: float
     flight_height_m: float
     effort: float | None = None
+    off_sagittal_deg: float = 0.0
+
+
+def off_sagittal_excess_deg(traj: Trajectory) -> tuple[float, float]:
+    """(excursion, its excess over OFF_SAGITTAL_LIMIT_DEG, capped) in degrees."""
+    excursion = off_sagittal_excursion_deg(traj)
+    return excursion, min(max(excursion - OFF_SAGITTAL_LIMIT_DEG, 0.0), OFF_SAGITTAL_PENALTY_CAP_DEG)
 
 
 def flight_height(traj: Trajectory) -> float:
@@ -109,16 +126,19 @@ class JumpObjective:
 
 class MaxHeight(JumpObjective):
     """Maximal jump: score = -apex height of the BCM (m), the paper's m g h + m hdot^2 / 2 as a height:
-    BCM height at take-off + v^2/2g. A pattern that never takes off scores -(the highest BCM height
-    it reached on the ground), so failed jumps are finite and ordered by how high they got; an
-    unstable simulation scores UNSTABLE_SCORE_MAX (+1), worse than any simulated pattern."""
+    BCM height at take-off + v^2/2g, plus 1 cm per degree of off-sagittal excursion beyond the limit.
+    A pattern that never takes off scores -(the highest BCM height it reached on the ground), so
+    failed jumps are finite and ordered by how high they got; an unstable simulation scores
+    UNSTABLE_SCORE_MAX (+1), worse than any simulated pattern (apex > 0.5 m, penalty <= 1 m)."""
     name = "max_height"
 
     def score_trajectory(self, traj):
         if traj is None:
             return Evaluation(UNSTABLE_SCORE_MAX, False, False, float("nan"), 0.0)
         apex = apex_height(traj)
-        return Evaluation(-apex, True, takeoff_index(traj) is not None, apex, flight_height(traj))
+        excursion, excess = off_sagittal_excess_deg(traj)
+        return Evaluation(-apex + OFF_SAGITTAL_APEX_M_PER_DEG * excess, True, takeoff_index(traj) is not None,
+                          apex, flight_height(traj), off_sagittal_deg=excursion)
 
     def describe(self, score):
         return f"apex {-score:.4f} m" if score < UNSTABLE_SCORE_MAX else "unstable"
@@ -127,17 +147,21 @@ class MaxHeight(JumpObjective):
 class TargetHeight(JumpObjective):
     """Jump exactly `flight_height_m` high (flight height v_takeoff^2/2g) with the least effort.
 
-    Effort = sum_i F_max,i * integral_0^t_takeoff a_i(t)^2 dt / sum_i F_max,i over the 26 muscles:
-    the force-weighted (F_max) integral of squared activation over the push-off, from the start of
-    the simulation (where the pattern's onsets are measured from) to take-off, divided by the total
-    F_max so it is in seconds (a force-weighted mean of a^2 times time; < the simulated duration).
+    Effort = sum_i F_max,i * integral_0^T a_i(t)^2 dt / sum_i F_max,i over the 26 muscles and the
+    whole simulated window T (the same for every pattern: holding the squat, the push-off, and any
+    activation left in flight all count): the force-weighted (F_max) integral of squared activation,
+    divided by the total F_max so it is in seconds (a force-weighted mean of a^2 times T; <= T).
+    A fixed window matters: integrated only up to take-off, effort would reward short, intense
+    push-offs, which is not how people jump lower (van Zandwijk et al. 2000: the same relative
+    timing, lower amplitudes).
 
     Constraint |flight height - H| <= TOLERANCE_M (1 mm), as a penalty that dominates effort: a
     violating pattern scores duration + PENALTY_PER_M * (|flight height - H| - 1 mm) + effort, so it is
-    worse than every pattern that meets the constraint (their effort is < duration), and violators are
+    worse than every pattern that meets the constraint (their effort is <= duration), and violators are
     ordered by their violation (1 per mm; effort only breaks near-ties). A pattern that never takes
     off counts as flight height -(NO_TAKEOFF_REFERENCE_M - highest BCM reached): worse than any
-    take-off and ordered by how high it got. Unstable simulations score worse than all of these.
+    take-off and ordered by how high it got. Each degree of off-sagittal excursion beyond the limit
+    counts as 1 mm more miss. Unstable simulations score worse than all of these.
     """
     name = "target_height"
 
@@ -148,6 +172,7 @@ class TargetHeight(JumpObjective):
         self.target = float(flight_height_m)
         table = MuscleTable.of(self.model)
         self.weights = table.f_max / table.f_max.sum()
+        # worse than any simulated miss: no take-off (< H + 3 m) plus the capped twist (0.1 m)
         self.unstable_score = self._penalised(0.0, self.target + NO_TAKEOFF_REFERENCE_M + 1.0)
 
     @classmethod
@@ -156,9 +181,7 @@ class TargetHeight(JumpObjective):
         return cls(start, percent / 100.0 * max_flight_height_m, **kwargs)
 
     def effort(self, traj: Trajectory) -> float:
-        k = takeoff_index(traj)
-        end = len(traj.time) if k is None else k
-        return float((traj.activation[:end] ** 2 @ self.weights).sum() * traj.timestep)
+        return float((traj.activation ** 2 @ self.weights).sum() * traj.timestep)
 
     def _penalised(self, effort: float, miss_m: float) -> float:
         excess = miss_m - TOLERANCE_M
@@ -177,11 +200,13 @@ class TargetHeight(JumpObjective):
         else:
             flight = 0.0
             h_equivalent = -(NO_TAKEOFF_REFERENCE_M - float(traj.bcm_pos[:, 2].max()))
-        score = self._penalised(effort, abs(h_equivalent - self.target))
-        return Evaluation(score, True, took_off, apex_height(traj), flight, effort)
+        excursion, excess = off_sagittal_excess_deg(traj)
+        miss = abs(h_equivalent - self.target) + OFF_SAGITTAL_MISS_M_PER_DEG * excess
+        return Evaluation(self._penalised(effort, miss), True, took_off, apex_height(traj), flight, effort,
+                          excursion)
 
     def feasible(self, score: float) -> bool:
-        return score < self.duration
+        return score <= self.duration
 
     def describe(self, score):
         if self.feasible(score):

@@ -130,13 +130,14 @@ def optimize(squat_percent: float = 100.0, height_percent: float = 100.0, optimi
              seed: int = 0, budget: int | None = None, out: str | os.PathLike | None = None,
              progress: bool = True, nthread: int | None = None, max_height_m: float | None = None, *,
              duration: float = DEFAULT_DURATION_S, popsize: int | None = None, directions: int = 1,
-             checkpoint_every: int = DEFAULT_CHECKPOINT_EVERY, x0: Pattern | None = None) -> OptimizationResult:
+             checkpoint_every: int = DEFAULT_CHECKPOINT_EVERY, x0: Pattern | None = None,
+             x0_label: str | None = None) -> OptimizationResult:
     """Optimal pattern from a `squat_percent` start (80..130) for a jump of `height_percent` (50..100) of
     the maximal one; `max_height_m` = the maximal flight height (m) from that start, if known.
     `budget` = simulations (default DEFAULT_BUDGET); `nthread` = simulation threads (None: all cores);
     `popsize` (CMA) and `directions` (Bremermann) tune the optimizers; `x0` overrides the start pattern
     (default: NAIVE_START for the maximal jump; for a target height the maximal
-    pattern with its magnitudes scaled by height_percent/100)."""
+    pattern with its magnitudes scaled by height_percent/100); `x0_label` names it in the provenance."""
     squat, height, seed, budget, max_height_m, duration = _validate(
         squat_percent, height_percent, optimizer, seed, budget, out, nthread, max_height_m, duration)
     model = build()
@@ -146,6 +147,7 @@ def optimize(squat_percent: float = 100.0, height_percent: float = 100.0, optimi
     if height >= 100.0:
         objective = MaxHeight(start, **kwargs)
         x_start = x0 or naive_start()
+        start_label = "naive squat jump"
     else:
         max_pattern = None
         if max_height_m is None:
@@ -173,6 +175,9 @@ def optimize(squat_percent: float = 100.0, height_percent: float = 100.0, optimi
         else:
             base = max_pattern or _shipped_max_pattern(squat) or naive_start()
             x_start = Pattern(base.onset, base.offset, base.magnitude * height / 100.0)
+            start_label = f"maximal pattern, magnitudes x {height / 100.0:g}"
+    if x0 is not None:
+        start_label = x0_label or "given pattern"
 
     key = {"objective": objective.name, "squat_percent": squat, "height_percent": height,
            "target_flight_height_m": target, "optimizer": optimizer, "seed": seed, "duration": duration,
@@ -194,7 +199,10 @@ def optimize(squat_percent: float = 100.0, height_percent: float = 100.0, optimi
     effort = objective.effort(traj) if isinstance(objective, TargetHeight) else None
     provenance = {"objective": objective.name, "squat_percent": squat, "height_percent": height,
                   "optimizer": optimizer, "seed": seed, "evaluations": res.evaluations,
+                  "start": start_label, "flight_height_m": summary["flight_height_m"],
                   "version": jumpsim.__version__}
+    if target is not None:
+        provenance["target_flight_height_m"] = target
     name = {"cma": "CMA-ES", "bremermann": "Bremermann's method"}[optimizer]
     if target is None:
         what = f"Maximal jump from the {squat:g}% squat"

@@ -1,0 +1,102 @@
+"""Optimizes the patterns shipped in jumpsim/data: the maximal jumps from the 80..130% squats and the
+sub-maximal jumps from the typical squat, reproducibly (CMA-ES, fixed seeds and budgets).
+
+    python tools/ship_optimal_patterns.py [--budget 6000] [--seeds 0 1] [--work DIR] [--data DIR]
+
+The 39-parameter search has many local optima, so one run from one start is not enough:
+  1. the typical squat (100%): one run per seed from the naive squat jump; the best is kept;
+  2. continuation outwards (100 -> 90 -> 80, 100 -> 110 -> 120 -> 130): each squat is optimized from
+     its inner neighbour's best pattern and from the naive start (first seed); the best is kept;
+  3. a sweep: where a neighbour's pattern jumps higher from a squat than its own best, that squat is
+     optimized again from it;
+  4. sub-maximal jumps from the typical squat at SUBMAXIMAL_PERCENTS of its maximal flight height
+     (least effort, started from the maximal pattern with scaled magnitudes).
+Every run is a `jumpsim.optimize.optimize` call with a pattern file in --work (checkpointed: an
+interrupted run resumes); the winners are copied to --data with their provenance plus the file
+they started from. Prints one line per run.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from jumpsim.optimize import optimize
+from jumpsim.optimize.objectives import MaxHeight
+from jumpsim.pattern import Pattern
+from jumpsim.pose import start_state
+
+SQUATS_INWARD_FIRST = ((90, 100), (80, 90), (110, 100), (120, 110), (130, 120))  # (squat, inner neighbour)
+SUBMAXIMAL_PERCENTS = (50, 75)
+
+
+def max_name(squat: int) -> str:
+    return f"max_height_squat{squat}.json"
+
+
+def run(work: Path, tag: str, **kwargs) -> dict:
+    out = work / f"{tag}.json"
+    if not out.exists():
+        optimize(out=out, progress=False, **kwargs)
+    doc = json.loads(out.read_text())
+    doc["file"] = out
+    print(f"{tag}: {doc['description']}", flush=True)
+    return doc
+
+
+def ship(doc: dict, path: Path, procedure: str) -> None:
+    """The run's pattern file, its provenance naming the procedure that chose it, into --data."""
+    shipped = json.loads(Path(doc["file"]).read_text())
+    shipped["provenance"]["procedure"] = procedure
+    path.write_text(json.dumps(shipped, indent=2) + "\n")
+
+
+def apex_from(squat: int, doc: dict) -> float:
+    return -float(MaxHeight(start_state(squat))(Pattern.from_dict(doc).vector()[None])[0])
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--budget", type=int, default=6000)
+    ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1])
+    ap.add_argument("--work", type=Path, default=Path("optimal_runs"))
+    ap.add_argument("--data", type=Path, default=Path(__file__).resolve().parents[1] / "src/jumpsim/data")
+    args = ap.parse_args()
+    args.work.mkdir(parents=True, exist_ok=True)
+    procedure = f"tools/ship_optimal_patterns.py --budget {args.budget} --seeds {' '.join(map(str, args.seeds))}"
+    best: dict[int, dict] = {}
+
+    def consider(squat: int, doc: dict) -> None:
+        doc["apex"] = apex_from(squat, doc)
+        if squat not in best or doc["apex"] > best[squat]["apex"]:
+            best[squat] = doc
+
+    for seed in args.seeds:
+        consider(100, run(args.work, f"max100_naive_s{seed}", squat_percent=100, seed=seed, budget=args.budget))
+    for squat, inner in SQUATS_INWARD_FIRST:
+        consider(squat, run(args.work, f"max{squat}_naive_s{args.seeds[0]}", squat_percent=squat,
+                            seed=args.seeds[0], budget=args.budget))
+        consider(squat, run(args.work, f"max{squat}_from{inner}", squat_percent=squat, seed=args.seeds[0],
+                            budget=args.budget, x0=Pattern.from_dict(best[inner]), x0_label=max_name(inner)))
+    squats = sorted(best)
+    for i, squat in enumerate(squats):
+        for other in squats[max(i - 1, 0):i + 2]:
+            if other != squat and apex_from(squat, best[other]) > best[squat]["apex"]:
+                consider(squat, run(args.work, f"max{squat}_sweep_from{other}", squat_percent=squat,
+                                    seed=args.seeds[0], budget=args.budget, x0=Pattern.from_dict(best[other]),
+                                    x0_label=max_name(other)))
+    for squat in squats:
+        ship(best[squat], args.data / max_name(squat), procedure)
+        print(f"shipped {max_name(squat)}: apex {best[squat]['apex']:.4f} m from {best[squat]['file'].name}")
+    maximal = json.loads((args.data / max_name(100)).read_text())
+    flight = maximal["provenance"]["flight_height_m"]
+    for percent in SUBMAXIMAL_PERCENTS:
+        doc = run(args.work, f"sub100_h{percent}", squat_percent=100, height_percent=percent, seed=args.seeds[0],
+                  budget=args.budget, max_height_m=flight)
+        name = f"target_height_squat100_height{percent}.json"
+        ship(doc, args.data / name, procedure)
+        print(f"shipped {name}")
+
+
+if __name__ == "__main__":
+    main()
