@@ -11,10 +11,9 @@ from jumpsim.optimize import (CheckpointError, MaxHeight, TargetHeight, minimize
 from jumpsim.optimize import objectives as objectives_module
 from jumpsim.optimize.bremermann import quartic_coefficients, stationary_points
 from jumpsim.optimize.checkpoint import Checkpointer, checkpoint_path
-from jumpsim.optimize.objectives import (OFF_SAGITTAL_APEX_M_PER_DEG, OFF_SAGITTAL_LIMIT_DEG,
-                                         OFF_SAGITTAL_MISS_M_PER_DEG, PENALTY_PER_M, TOLERANCE_M,
-                                         UNSTABLE_SCORE_MAX)
-from jumpsim.metrics import OFF_SAGITTAL_DOFS
+from jumpsim.optimize.objectives import (POSTURE_APEX_M_PER_DEG, POSTURE_LIMITS_DEG, POSTURE_MISS_M_PER_DEG,
+                                         PENALTY_PER_M, TOLERANCE_M, UNSTABLE_SCORE_MAX)
+from jumpsim.metrics import OFF_SAGITTAL_DOFS, flight_rotation_deg
 from jumpsim.model import build
 from jumpsim.pattern import Pattern
 
@@ -132,10 +131,11 @@ def test_optimizers_improve_the_apex_height(optimizer):
     start_score = res.history[0]["best_score"]  # the starting pattern, evaluated first
     assert res.history[0]["evaluations"] == 1
     assert res.score < start_score
-    # the score is -apex plus 1 cm per degree of leg twist beyond the off-sagittal limit
-    excess = max(res.metrics["off_sagittal_excursion_deg"] - OFF_SAGITTAL_LIMIT_DEG, 0.0)
-    assert res.metrics["apex_bcm_height_m"] == pytest.approx(-res.score + OFF_SAGITTAL_APEX_M_PER_DEG * excess,
-                                                             abs=1e-12)
+    # the score is -apex plus 1 cm per degree beyond the posture limits (leg twist, flight rotation)
+    m = res.metrics
+    excess = sum(max(m[f"{k}_excursion_deg" if k == "off_sagittal" else f"{k}_deg"] - limit, 0.0)
+                 for k, limit in POSTURE_LIMITS_DEG.items())
+    assert m["apex_bcm_height_m"] == pytest.approx(-res.score + POSTURE_APEX_M_PER_DEG * excess, abs=1e-12)
     assert res.evaluations <= 40
     assert res.provenance == {"objective": "max_height", "squat_percent": 100.0, "height_percent": 100.0,
                               "optimizer": optimizer, "seed": 0, "evaluations": res.evaluations,
@@ -205,7 +205,7 @@ def test_unstable_simulations_score_badly_but_finitely(start, monkeypatch):
 class FakeJump:
     """A synthetic trajectory: the feet leave the ground at sample k with vertical BCM velocity v."""
 
-    def __init__(self, v, k=150, n=200, dt=0.001, activation=0.5, top=0.9, twist_deg=0.0):
+    def __init__(self, v, k=150, n=200, dt=0.001, activation=0.5, top=0.9, twist_deg=0.0, spin=0.0):
         self.time, self.timestep, self.gravity, self.body_weight_n = np.arange(n) * dt, dt, 9.81, 700.0
         self.grf = np.zeros((n, 2, 3))
         self.grf[:k if k is not None else n, :, 2] = 400.0
@@ -216,7 +216,10 @@ class FakeJump:
             self.bcm_vel[k, 2] = v
         self.activation = np.full((n, 26), activation)
         self.qpos = np.zeros((n, build().nq))
+        self.qpos[:, 3] = 1.0  # upright
         self.qpos[:, self.twist_adr()] = np.radians(twist_deg) * np.clip(np.linspace(0.0, 2.0, n), 0.0, 1.0)[:, None]
+        self.qvel = np.zeros((n, build().nv))
+        self.qvel[:, 4] = spin  # the whole body turning rigidly about the lateral axis (rad/s)
 
     @staticmethod
     def twist_adr():
@@ -251,21 +254,34 @@ def test_target_height_penalty_dominates_effort(start):
     assert TargetHeight.from_percent(start, 50, 0.4, duration=duration).target == pytest.approx(0.2)
 
 
-def test_leg_twist_beyond_the_limit_is_penalised(start):
-    limit = OFF_SAGITTAL_LIMIT_DEG
+def test_flight_rotation_of_a_rigidly_spinning_body_is_its_spin_times_the_flight_time():
+    v, spin = 2.0, 0.5
+    got = flight_rotation_deg(FakeJump(v, spin=spin))
+    assert got == pytest.approx(np.degrees(spin * 2 * v / 9.81), rel=1e-9)  # L / I = spin for a rigid body
+    assert flight_rotation_deg(FakeJump(v, spin=-spin)) == pytest.approx(got)
+    assert flight_rotation_deg(FakeJump(0, k=None, spin=spin)) == 0.0  # no flight, no rotation
+
+
+@pytest.mark.parametrize("measure", ["off_sagittal", "flight_rotation"])
+def test_posture_beyond_its_limit_is_penalised(start, measure):
+    limit = POSTURE_LIMITS_DEG[measure]
+    spin_per_deg = np.radians(1.0) / (2 * 2.5 / 9.81)  # rad/s that turn the body 1 deg in the flight
+
+    def jump(v, deg):
+        return FakeJump(v, twist_deg=deg) if measure == "off_sagittal" else FakeJump(v, spin=deg * spin_per_deg)
+
     obj = MaxHeight(start, duration=0.2)
-    straight = obj.score_trajectory(FakeJump(2.0))
-    assert obj.score_trajectory(FakeJump(2.0, twist_deg=limit - 1)).score == straight.score  # within: free
-    twisted = obj.score_trajectory(FakeJump(2.0, twist_deg=limit + 5))
-    assert twisted.off_sagittal_deg == pytest.approx(limit + 5)
-    assert twisted.score == pytest.approx(straight.score + 5 * OFF_SAGITTAL_APEX_M_PER_DEG)
-    assert obj.score_trajectory(FakeJump(2.0, twist_deg=400)).score < UNSTABLE_SCORE_MAX  # capped, finite
-    v = 2.5
-    on = TargetHeight(start, flight_height_m=v ** 2 / (2 * 9.81), duration=0.2)
-    assert on.feasible(on.score_trajectory(FakeJump(v, twist_deg=limit - 1)).score)
-    e = on.score_trajectory(FakeJump(v, twist_deg=limit + 5))  # 5 degrees count as 5 mm of miss
+    straight = obj.score_trajectory(jump(2.5, 0))
+    assert obj.score_trajectory(jump(2.5, limit - 1)).score == pytest.approx(straight.score)  # within: free
+    bad = obj.score_trajectory(jump(2.5, limit + 5))
+    assert bad.posture_deg[measure] == pytest.approx(limit + 5)
+    assert bad.score == pytest.approx(straight.score + 5 * POSTURE_APEX_M_PER_DEG)
+    assert obj.score_trajectory(jump(2.5, 400)).score < UNSTABLE_SCORE_MAX  # capped, finite
+    on = TargetHeight(start, flight_height_m=2.5 ** 2 / (2 * 9.81), duration=0.2)
+    assert on.feasible(on.score_trajectory(jump(2.5, limit - 1)).score)
+    e = on.score_trajectory(jump(2.5, limit + 5))  # 5 degrees count as 5 mm of miss
     assert not on.feasible(e.score)
-    assert e.score == pytest.approx(0.2 + PENALTY_PER_M * (5 * OFF_SAGITTAL_MISS_M_PER_DEG - TOLERANCE_M) + e.effort)
+    assert e.score == pytest.approx(0.2 + PENALTY_PER_M * (5 * POSTURE_MISS_M_PER_DEG - TOLERANCE_M) + e.effort)
 
 
 def test_max_height_scores_are_finite_and_ordered(start):

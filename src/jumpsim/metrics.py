@@ -8,10 +8,15 @@ force plates time it (onset when the force leaves body weight by a few SD of qui
 take-off plus the flight height (the paper's objective, m g h + m hdot^2 / 2, as a height).
 Off-sagittal excursion: the largest change, on the ground, of hip adduction, hip rotation or subtalar
 angle (either leg) from the start squat (how far the legs twist or the knees move in or out).
+Flight rotation: how far the whole body turns in the flight (take-off to landing at take-off
+height), |angular momentum about the BCM| / moment of inertia x flight time 2 v/g, about the
+lateral axis: a jump that takes off spinning backwards or forwards lands on its back or face.
 """
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass
+
+import math
 
 import mujoco
 import numpy as np
@@ -44,6 +49,7 @@ class JumpMetrics:
     force_onset_order: list[str]
     force_onset_s: dict[str, float | None]
     off_sagittal_excursion_deg: float
+    flight_rotation_deg: float
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -96,6 +102,26 @@ def off_sagittal_excursion_deg(traj: Trajectory, end: int | None = None) -> floa
     return float(np.degrees(np.abs(q - q[0]).max()))
 
 
+def flight_rotation_deg(traj: Trajectory) -> float:
+    """Whole-body pitch over the flight (deg; 0 if it never takes off), from the lateral (y) angular
+    momentum about the BCM and the body's moment of inertia about the BCM at take-off."""
+    k = takeoff_index(traj)
+    vz = float(traj.bcm_vel[k, 2]) if k is not None else 0.0
+    if vz <= 0.0:
+        return 0.0
+    model = build()
+    data = mujoco.MjData(model)
+    data.qpos[:] = traj.qpos[k]
+    data.qvel[:] = traj.qvel[k]
+    mujoco.mj_forward(model, data)
+    mujoco.mj_subtreeVel(model, data)
+    r = data.xipos[1:] - data.subtree_com[0]
+    inertia = sum((rot.reshape(3, 3) @ np.diag(i) @ rot.reshape(3, 3).T)[1, 1]
+                  for rot, i in zip(data.ximat[1:], model.body_inertia[1:]))
+    inertia += float(model.body_mass[1:] @ (r[:, 0] ** 2 + r[:, 2] ** 2))
+    return math.degrees(abs(data.subtree_angmom[0, 1]) / inertia * 2.0 * vz / traj.gravity)
+
+
 def metrics(traj: Trajectory, standing_bcm_height_m: float | None = None) -> JumpMetrics:
     if standing_bcm_height_m is None:
         from jumpsim.pose import standing_bcm_height
@@ -123,6 +149,7 @@ def metrics(traj: Trajectory, standing_bcm_height_m: float | None = None) -> Jum
         force_onset_order=force_onset_order(onsets),
         force_onset_s=onsets,
         off_sagittal_excursion_deg=off_sagittal_excursion_deg(traj, end),
+        flight_rotation_deg=flight_rotation_deg(traj),
     )
 
 

@@ -5,11 +5,15 @@ MuJoCo's native threads through `simulate_many`). All scores are minimised and a
     obj = TargetHeight(start, flight_height_m=0.3)  # score = effort, + a dominating penalty off target
     scores = obj(X)                                 # X: (m, 39) pattern vectors -> (m,) scores
 
-Both keep the legs from twisting: an off-sagittal excursion (metrics.off_sagittal_excursion_deg: hip
-adduction, hip rotation, subtalar angle, from the start squat) beyond OFF_SAGITTAL_LIMIT_DEG is a
-violated constraint, penalised per degree. Without it, the 13 symmetric groups leave those DOFs
-loosely controlled and the search gets stuck in jumps whose knees swing in or out and whose legs
-twist into their rotation limits; those are not even higher (the sagittal optimum is higher).
+Both ask for a jump a person would make, with two posture constraints, each penalised per degree
+beyond its limit (POSTURE_LIMITS_DEG):
+  - the legs stay in their plane: off-sagittal excursion (metrics.off_sagittal_excursion_deg: hip
+    adduction, hip rotation, subtalar angle from the start squat) at most 10 deg; the body's
+    stabilizer (body.toml) already holds them, this keeps the search away from jumps that fight it;
+  - it lands upright: whole-body rotation over the flight (metrics.flight_rotation_deg) at most
+    10 deg. The apex alone rewards taking off with the trunk still swinging back (measured: 24 deg of
+    flight rotation, for 0.8 cm more flight than the upright jump's); a jumper who did so would
+    land on their back.
 
 Robustness: if a simulation goes unstable (`SimulationError`), the batch is simulated again without
 the unstable patterns (simulations are independent and bit-identical in any batch), and the
@@ -22,7 +26,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from jumpsim.metrics import apex_height, off_sagittal_excursion_deg, takeoff_index
+from jumpsim.metrics import apex_height, flight_rotation_deg, off_sagittal_excursion_deg, takeoff_index
 from jumpsim.model import build
 from jumpsim.muscles import MuscleTable
 from jumpsim.pattern import N_PARAMETERS, Pattern
@@ -34,10 +38,10 @@ UNSTABLE_SCORE_MAX = 1.0
 TOLERANCE_M = 0.001          # |flight height - H| allowed
 PENALTY_PER_M = 1000.0       # 1 per mm of violation beyond the tolerance
 NO_TAKEOFF_REFERENCE_M = 3.0  # a BCM height no jump on the ground reaches (orders non-take-offs)
-OFF_SAGITTAL_LIMIT_DEG = 10.0     # largest hip adduction / hip rotation / subtalar excursion allowed
-OFF_SAGITTAL_APEX_M_PER_DEG = 0.01    # beyond it, per degree: 1 cm of apex (maximal jump)
-OFF_SAGITTAL_MISS_M_PER_DEG = 0.001    # or 1 mm of height miss (target height)
-OFF_SAGITTAL_PENALTY_CAP_DEG = 100.0   # keeps every penalised score better than an unstable one
+POSTURE_LIMITS_DEG = {"off_sagittal": 10.0, "flight_rotation": 10.0}
+POSTURE_APEX_M_PER_DEG = 0.01    # beyond a limit, per degree: 1 cm of apex (maximal jump)
+POSTURE_MISS_M_PER_DEG = 0.001   # or 1 mm of height miss (target height)
+POSTURE_PENALTY_CAP_DEG = 100.0  # keeps every penalised score better than an unstable one
 
 
 def simulate_robust(patterns: list[Pattern], start, duration: float, model: mujoco.MjModel,
@@ -71,13 +75,14 @@ class Evaluation:
     apex_m: float
     flight_height_m: float
     effort: float | None = None
-    off_sagittal_deg: float = 0.0
+    posture_deg: dict | None = None  # the posture measures (deg), keys of POSTURE_LIMITS_DEG
 
 
-def off_sagittal_excess_deg(traj: Trajectory) -> tuple[float, float]:
-    """(excursion, its excess over OFF_SAGITTAL_LIMIT_DEG, capped) in degrees."""
-    excursion = off_sagittal_excursion_deg(traj)
-    return excursion, min(max(excursion - OFF_SAGITTAL_LIMIT_DEG, 0.0), OFF_SAGITTAL_PENALTY_CAP_DEG)
+def posture_excess_deg(traj: Trajectory) -> tuple[dict, float]:
+    """The posture measures (deg) and their summed excess over POSTURE_LIMITS_DEG, capped."""
+    measured = {"off_sagittal": off_sagittal_excursion_deg(traj), "flight_rotation": flight_rotation_deg(traj)}
+    excess = sum(max(measured[k] - limit, 0.0) for k, limit in POSTURE_LIMITS_DEG.items())
+    return measured, min(excess, POSTURE_PENALTY_CAP_DEG)
 
 
 def flight_height(traj: Trajectory) -> float:
@@ -126,7 +131,7 @@ class JumpObjective:
 
 class MaxHeight(JumpObjective):
     """Maximal jump: score = -apex height of the BCM (m), the paper's m g h + m hdot^2 / 2 as a height:
-    BCM height at take-off + v^2/2g, plus 1 cm per degree of off-sagittal excursion beyond the limit.
+    BCM height at take-off + v^2/2g, plus 1 cm per degree beyond the posture limits.
     A pattern that never takes off scores -(the highest BCM height it reached on the ground), so
     failed jumps are finite and ordered by how high they got; an unstable simulation scores
     UNSTABLE_SCORE_MAX (+1), worse than any simulated pattern (apex > 0.5 m, penalty <= 1 m)."""
@@ -136,9 +141,9 @@ class MaxHeight(JumpObjective):
         if traj is None:
             return Evaluation(UNSTABLE_SCORE_MAX, False, False, float("nan"), 0.0)
         apex = apex_height(traj)
-        excursion, excess = off_sagittal_excess_deg(traj)
-        return Evaluation(-apex + OFF_SAGITTAL_APEX_M_PER_DEG * excess, True, takeoff_index(traj) is not None,
-                          apex, flight_height(traj), off_sagittal_deg=excursion)
+        posture, excess = posture_excess_deg(traj)
+        return Evaluation(-apex + POSTURE_APEX_M_PER_DEG * excess, True, takeoff_index(traj) is not None,
+                          apex, flight_height(traj), posture_deg=posture)
 
     def describe(self, score):
         return f"apex {-score:.4f} m" if score < UNSTABLE_SCORE_MAX else "unstable"
@@ -160,8 +165,8 @@ class TargetHeight(JumpObjective):
     worse than every pattern that meets the constraint (their effort is <= duration), and violators are
     ordered by their violation (1 per mm; effort only breaks near-ties). A pattern that never takes
     off counts as flight height -(NO_TAKEOFF_REFERENCE_M - highest BCM reached): worse than any
-    take-off and ordered by how high it got. Each degree of off-sagittal excursion beyond the limit
-    counts as 1 mm more miss. Unstable simulations score worse than all of these.
+    take-off and ordered by how high it got. Each degree beyond the posture limits counts as 1 mm
+    more miss. Unstable simulations score worse than all of these.
     """
     name = "target_height"
 
@@ -172,7 +177,7 @@ class TargetHeight(JumpObjective):
         self.target = float(flight_height_m)
         table = MuscleTable.of(self.model)
         self.weights = table.f_max / table.f_max.sum()
-        # worse than any simulated miss: no take-off (< H + 3 m) plus the capped twist (0.1 m)
+        # worse than any simulated miss: no take-off (< H + 3 m) plus the capped posture penalty (0.1 m)
         self.unstable_score = self._penalised(0.0, self.target + NO_TAKEOFF_REFERENCE_M + 1.0)
 
     @classmethod
@@ -200,10 +205,10 @@ class TargetHeight(JumpObjective):
         else:
             flight = 0.0
             h_equivalent = -(NO_TAKEOFF_REFERENCE_M - float(traj.bcm_pos[:, 2].max()))
-        excursion, excess = off_sagittal_excess_deg(traj)
-        miss = abs(h_equivalent - self.target) + OFF_SAGITTAL_MISS_M_PER_DEG * excess
+        posture, excess = posture_excess_deg(traj)
+        miss = abs(h_equivalent - self.target) + POSTURE_MISS_M_PER_DEG * excess
         return Evaluation(self._penalised(effort, miss), True, took_off, apex_height(traj), flight, effort,
-                          excursion)
+                          posture)
 
     def feasible(self, score: float) -> bool:
         return score <= self.duration
