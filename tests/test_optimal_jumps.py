@@ -7,16 +7,21 @@ import numpy as np
 import pytest
 
 from jumpsim.metrics import metrics, segment_power, takeoff_index
+from jumpsim.model import GROUPS
 from jumpsim.pattern import Pattern
 from jumpsim.pose import start_state
 from jumpsim.simulate import simulate
 
 SHIPPED = sorted(int(p.name[len("max_height_squat"):-len(".json")])
                  for p in resources.files("jumpsim.data").iterdir() if p.name.startswith("max_height_squat"))
+SUBMAXIMAL = (50, 75)  # % of the typical squat's maximal flight height
+MONOARTICULAR = ("GMAXI", "VASTI", "SOLEU")
+BIARTICULAR = ("RECTF", "HAMST", "GASTR")
 
 
-def shipped(percent):
-    doc = json.loads(resources.files("jumpsim.data").joinpath(f"max_height_squat{percent}.json").read_text())
+def shipped(percent, height=None):
+    name = f"max_height_squat{percent}.json" if height is None else f"target_height_squat{percent}_height{height}.json"
+    doc = json.loads(resources.files("jumpsim.data").joinpath(name).read_text())
     return Pattern.from_dict(doc), doc["provenance"]
 
 
@@ -25,6 +30,16 @@ def typical_jump(model):
     pattern, _ = shipped(100)
     traj = simulate(pattern, start_state(100, model), duration=0.6, model=model)
     return traj, metrics(traj)
+
+
+@pytest.fixture(scope="module")
+def submaximal_jumps(model):
+    out = {}
+    for height in SUBMAXIMAL:
+        pattern, prov = shipped(100, height)
+        traj = simulate(pattern, start_state(100, model), duration=0.6, model=model)
+        out[height] = (pattern, prov, traj, metrics(traj))
+    return out
 
 
 def test_patterns_are_shipped_for_every_squat_of_the_figure():
@@ -49,8 +64,22 @@ def test_typical_maximal_jump_is_in_the_literature_ranges(typical_jump):
 
 
 def test_vasti_force_rises_before_the_plantar_flexors(typical_jump):
-    order = typical_jump[1].force_onset_order
-    assert all(order.index("VASTI") < order.index(g) for g in ("SOLEU", "GASTR", "OPFLE"))
+    onset = typical_jump[1].force_onset_s
+    assert all(onset[g] is not None for g in ("VASTI", "SOLEU", "GASTR", "OPFLE"))
+    assert all(onset["VASTI"] < onset[g] for g in ("SOLEU", "GASTR", "OPFLE"))
+
+
+def test_rectus_femoris_force_rises_among_the_last(typical_jump):
+    onset = typical_jump[1].force_onset_s
+    used = sorted((t, g) for g, t in onset.items() if t is not None)
+    assert onset["RECTF"] is not None and [g for _, g in used].index("RECTF") >= len(used) - 3
+    assert all(onset["RECTF"] > onset[g] for g in ("VASTI", "HAMST", "GMAXI", "SOLEU", "GASTR"))
+
+
+def test_the_jump_is_upright_and_in_the_plane_of_the_legs(typical_jump):
+    m = typical_jump[1]
+    assert m.off_sagittal_excursion_deg < 10.0  # knees over the toes, no leg twist
+    assert m.flight_rotation_deg < 10.5        # lands upright (the objective's limit is 10 deg)
 
 
 def test_the_trunk_is_the_main_power_generator_until_shortly_before_take_off(typical_jump, model):
@@ -64,3 +93,32 @@ def test_the_trunk_is_the_main_power_generator_until_shortly_before_take_off(typ
     pushing = traj.time[:k] >= traj.time[k] - m.pushoff_duration_s
     assert np.mean(main[pushing] == hat) > 0.8
     assert 0.0 < traj.time[k] - traj.time[last] < 0.06  # the distal segments take over at the end
+
+
+@pytest.mark.parametrize("height", SUBMAXIMAL)
+def test_submaximal_jump_reaches_its_target_height(height, submaximal_jumps, typical_jump):
+    _, prov, _, m = submaximal_jumps[height]
+    assert prov["objective"] == "target_height" and prov["height_percent"] == height
+    assert prov["target_flight_height_m"] == pytest.approx(height / 100 * typical_jump[1].flight_height_m, abs=1e-9)
+    assert m.flight_height_m == pytest.approx(prov["target_flight_height_m"], abs=0.001)  # within 1 mm
+
+
+def test_submaximal_jumps_keep_the_timing_and_lower_the_amplitudes(submaximal_jumps, typical_jump):
+    """van Zandwijk et al. 2000: relative timing nearly unchanged, lower amplitudes."""
+    max_pattern, _ = shipped(100)
+    m_max = typical_jump[1]
+    main = MONOARTICULAR + BIARTICULAR
+
+    def before_takeoff(m):  # force onsets of the main muscles, relative to take-off (s)
+        return np.array([m.force_onset_s[g] - m.takeoff_time_s for g in main])
+
+    idx = [GROUPS.index(g) for g in main]
+    for height, (pattern, _, _, m) in sorted(submaximal_jumps.items()):
+        # timing: each main muscle's force rises at about the same time before take-off, the rectus
+        # femoris still last of them
+        shift = np.abs(before_takeoff(m) - before_takeoff(m_max))
+        assert shift.max() < 0.070 and shift.mean() < 0.040, (height, shift)
+        assert np.argmax(before_takeoff(m)) == main.index("RECTF")
+        # amplitudes: a lower peak GRF and lower excitation magnitudes
+        assert m.peak_vertical_grf_bw < m_max.peak_vertical_grf_bw
+        assert pattern.magnitude[idx].mean() < max_pattern.magnitude[idx].mean() - 0.05

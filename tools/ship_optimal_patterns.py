@@ -34,25 +34,29 @@ def max_name(squat: int) -> str:
     return f"max_height_squat{squat}.json"
 
 
-def run(work: Path, tag: str, **kwargs) -> dict:
+def run(work: Path, tag: str, **kwargs) -> Path:
+    """One optimization into work/TAG.json (skipped if that file exists)."""
     out = work / f"{tag}.json"
     if not out.exists():
         optimize(out=out, progress=False, **kwargs)
-    doc = json.loads(out.read_text())
-    doc["file"] = out
-    print(f"{tag}: {doc['description']}", flush=True)
-    return doc
+    print(f"{tag}: {json.loads(out.read_text())['description']}", flush=True)
+    return out
 
 
-def ship(doc: dict, path: Path, procedure: str) -> None:
-    """The run's pattern file, its provenance naming the procedure that chose it, into --data."""
-    shipped = json.loads(Path(doc["file"]).read_text())
-    shipped["provenance"]["procedure"] = procedure
-    path.write_text(json.dumps(shipped, indent=2) + "\n")
+def pattern(path: Path) -> Pattern:
+    return Pattern.from_json(path.read_text())
 
 
-def apex_from(squat: int, doc: dict) -> float:
-    return -float(MaxHeight(start_state(squat))(Pattern.from_dict(doc).vector()[None])[0])
+def ship(run_file: Path, path: Path, procedure: str) -> None:
+    """A run's pattern file, its provenance naming the procedure that chose it, into --data."""
+    doc = json.loads(run_file.read_text())
+    doc["provenance"]["procedure"] = procedure
+    path.write_text(json.dumps(doc, indent=2) + "\n")
+
+
+def score_from(squat: int, run_file: Path) -> float:
+    """The maximal-jump objective (lower is better) of a run's pattern from the squat."""
+    return float(MaxHeight(start_state(squat))(pattern(run_file).vector()[None])[0])
 
 
 def main() -> None:
@@ -64,12 +68,12 @@ def main() -> None:
     args = ap.parse_args()
     args.work.mkdir(parents=True, exist_ok=True)
     procedure = f"tools/ship_optimal_patterns.py --budget {args.budget} --seeds {' '.join(map(str, args.seeds))}"
-    best: dict[int, dict] = {}
+    best: dict[int, tuple[float, Path]] = {}  # squat -> (score, run file)
 
-    def consider(squat: int, doc: dict) -> None:
-        doc["apex"] = apex_from(squat, doc)
-        if squat not in best or doc["apex"] > best[squat]["apex"]:
-            best[squat] = doc
+    def consider(squat: int, run_file: Path) -> None:
+        score = score_from(squat, run_file)
+        if squat not in best or score < best[squat][0]:
+            best[squat] = (score, run_file)
 
     for seed in args.seeds:
         consider(100, run(args.work, f"max100_naive_s{seed}", squat_percent=100, seed=seed, budget=args.budget))
@@ -77,24 +81,24 @@ def main() -> None:
         consider(squat, run(args.work, f"max{squat}_naive_s{args.seeds[0]}", squat_percent=squat,
                             seed=args.seeds[0], budget=args.budget))
         consider(squat, run(args.work, f"max{squat}_from{inner}", squat_percent=squat, seed=args.seeds[0],
-                            budget=args.budget, x0=Pattern.from_dict(best[inner]), x0_label=max_name(inner)))
+                            budget=args.budget, x0=pattern(best[inner][1]), x0_label=max_name(inner)))
     squats = sorted(best)
     for i, squat in enumerate(squats):
         for other in squats[max(i - 1, 0):i + 2]:
-            if other != squat and apex_from(squat, best[other]) > best[squat]["apex"]:
+            if other != squat and score_from(squat, best[other][1]) < best[squat][0]:
                 consider(squat, run(args.work, f"max{squat}_sweep_from{other}", squat_percent=squat,
-                                    seed=args.seeds[0], budget=args.budget, x0=Pattern.from_dict(best[other]),
+                                    seed=args.seeds[0], budget=args.budget, x0=pattern(best[other][1]),
                                     x0_label=max_name(other)))
     for squat in squats:
-        ship(best[squat], args.data / max_name(squat), procedure)
-        print(f"shipped {max_name(squat)}: apex {best[squat]['apex']:.4f} m from {best[squat]['file'].name}")
+        ship(best[squat][1], args.data / max_name(squat), procedure)
+        print(f"shipped {max_name(squat)}: score {best[squat][0]:.4f} from {best[squat][1].name}")
     maximal = json.loads((args.data / max_name(100)).read_text())
     flight = maximal["provenance"]["flight_height_m"]
     for percent in SUBMAXIMAL_PERCENTS:
-        doc = run(args.work, f"sub100_h{percent}", squat_percent=100, height_percent=percent, seed=args.seeds[0],
-                  budget=args.budget, max_height_m=flight)
+        run_file = run(args.work, f"sub100_h{percent}", squat_percent=100, height_percent=percent,
+                       seed=args.seeds[0], budget=args.budget, max_height_m=flight)
         name = f"target_height_squat100_height{percent}.json"
-        ship(doc, args.data / name, procedure)
+        ship(run_file, args.data / name, procedure)
         print(f"shipped {name}")
 
 
