@@ -6,7 +6,7 @@ from importlib import resources
 import numpy as np
 import pytest
 
-from jumpsim.metrics import metrics, segment_power, takeoff_index
+from jumpsim.metrics import metrics, muscle_moments, segment_power, takeoff_index
 from jumpsim.model import GROUPS
 from jumpsim.pattern import Pattern
 from jumpsim.pose import start_state
@@ -74,6 +74,21 @@ def test_rectus_femoris_force_rises_among_the_last(typical_jump):
     used = sorted((t, g) for g, t in onset.items() if t is not None)
     assert onset["RECTF"] is not None and [g for _, g in used].index("RECTF") >= len(used) - 3
     assert all(onset["RECTF"] > onset[g] for g in ("VASTI", "HAMST", "GMAXI", "SOLEU", "GASTR"))
+
+
+def test_hip_extension_finishes_before_take_off(typical_jump, model):
+    """The muscles' net hip moment stops extending before take-off and then brakes the hip (rectus
+    femoris): the hip's extension work is done while the feet still push (paper: the hip fully
+    extended ~20 ms before take-off; here its angle still closes the last 7 deg by inertia)."""
+    traj, m = typical_jump
+    k = takeoff_index(traj)
+    hip = model.jnt_dofadr[model.joint("hip_flexion_r").id]
+    moment = muscle_moments(traj, model)[:k + 1, hip]   # hip flexion positive
+    power = moment * traj.qvel[:k + 1, hip]
+    last_extending = np.nonzero(moment < 0)[0][-1]
+    assert traj.time[k] - traj.time[last_extending] >= 0.005
+    assert power[-1] < 0  # braking at take-off
+    assert np.degrees(traj.qpos[k, model.jnt_qposadr[model.joint("hip_flexion_r").id]]) < 10  # nearly extended
 
 
 def test_the_jump_is_upright_and_in_the_plane_of_the_legs(typical_jump):

@@ -22,7 +22,7 @@ import mujoco
 import numpy as np
 
 from jumpsim.model import GROUPS, SIDES, build
-from jumpsim.muscles import MuscleTable
+from jumpsim.muscles import MuscleTable, geometry
 from jumpsim.simulate import Trajectory
 
 TAKEOFF_GRF_FRACTION = 0.01
@@ -151,6 +151,19 @@ def metrics(traj: Trajectory, standing_bcm_height_m: float | None = None) -> Jum
         off_sagittal_excursion_deg=off_sagittal_excursion_deg(traj, end),
         flight_rotation_deg=flight_rotation_deg(traj),
     )
+
+
+def muscle_moments(traj: Trajectory, model: mujoco.MjModel) -> np.ndarray:
+    """Generalized force (N m) of all 26 muscles together on every DOF, per step (n, nv): tendon
+    force times moment arm (-dL/dq of the muscle paths)."""
+    data = mujoco.MjData(model)
+    out = np.zeros((len(traj.time), model.nv))
+    for k in range(len(traj.time)):
+        data.qpos[:] = traj.qpos[k]
+        data.qvel[:] = traj.qvel[k]
+        _, arms = geometry(model, data)
+        out[k] = traj.muscle_force[k] @ arms
+    return out
 
 
 def segment_energy(traj: Trajectory, model: mujoco.MjModel) -> dict[str, np.ndarray]:
