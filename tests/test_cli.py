@@ -84,3 +84,26 @@ def test_negative_duration_exits_2(pattern_file):
 def test_missing_pattern_file_exits_2(tmp_path):
     res = run("simulate", str(tmp_path / "nope.json"))
     assert res.returncode == 2 and "nope.json" in res.stderr
+
+
+def test_optimize_from_a_start_pattern_writes_pattern_and_prints_metrics(pattern_file, tmp_path, capsys):
+    out = tmp_path / "best.json"
+    assert main(["optimize", "--squat", "100", "--height", "100", "--optimizer", "bremermann", "--seed", "3",
+                 "--budget", "12", "--start", str(pattern_file), "--out", str(out), "--json", "--no-progress"]) == 0
+    printed = json.loads(capsys.readouterr().out)
+    doc = json.loads(out.read_text())
+    prov = doc["provenance"]
+    assert prov["start"] == pattern_file.name and prov["optimizer"] == "bremermann" and prov["seed"] == 3
+    assert prov["objective"] == "max_height" and 0 < prov["evaluations"] <= 12
+    assert printed["flight_height_m"] == pytest.approx(prov["flight_height_m"])
+    assert printed["took_off"] and len(doc["muscles"]) == 13
+
+
+@pytest.mark.parametrize("args, words", [
+    (["--squat", "140"], ["--squat", "140", "80", "130"]),
+    (["--height", "30"], ["--height", "30", "50", "100"]),
+    (["--start", "missing.json"], ["missing.json"]),
+])
+def test_optimize_bad_inputs_exit_2(tmp_path, args, words):
+    res = run("optimize", *args, "--out", str(tmp_path / "p.json"), "--no-progress")
+    assert res.returncode == 2 and all(w in res.stderr for w in words), res.stderr

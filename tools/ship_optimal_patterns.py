@@ -12,8 +12,9 @@ The 39-parameter search has many local optima, so one run from one start is not 
   4. sub-maximal jumps from the typical squat at SUBMAXIMAL_PERCENTS of its maximal flight height
      (least effort, started from the maximal pattern with scaled magnitudes).
 Every run is a `jumpsim.optimize.optimize` call with a pattern file in --work (checkpointed: an
-interrupted run resumes); the winners are copied to --data with their provenance plus the file
-they started from. Prints one line per run.
+interrupted run resumes; a finished one is not run again); the winners are written to --data
+(atomically) with their provenance plus this procedure, and the typical squat's maximal jump also
+as example_pattern.json. Prints one line per run.
 """
 from __future__ import annotations
 
@@ -22,6 +23,7 @@ import json
 from pathlib import Path
 
 from jumpsim.optimize import optimize
+from jumpsim.optimize.checkpoint import atomic_write_json
 from jumpsim.optimize.objectives import MaxHeight
 from jumpsim.pattern import Pattern
 from jumpsim.pose import start_state
@@ -51,7 +53,7 @@ def ship(run_file: Path, path: Path, procedure: str) -> None:
     """A run's pattern file, its provenance naming the procedure that chose it, into --data."""
     doc = json.loads(run_file.read_text())
     doc["provenance"]["procedure"] = procedure
-    path.write_text(json.dumps(doc, indent=2) + "\n")
+    atomic_write_json(path, doc)
 
 
 def score_from(squat: int, run_file: Path) -> float:
@@ -92,6 +94,7 @@ def main() -> None:
     for squat in squats:
         ship(best[squat][1], args.data / max_name(squat), procedure)
         print(f"shipped {max_name(squat)}: score {best[squat][0]:.4f} from {best[squat][1].name}")
+    ship(best[100][1], args.data / "example_pattern.json", procedure)
     maximal = json.loads((args.data / max_name(100)).read_text())
     flight = maximal["provenance"]["flight_height_m"]
     for percent in SUBMAXIMAL_PERCENTS:

@@ -14,9 +14,8 @@ lateral axis: a jump that takes off spinning backwards or forwards lands on its 
 """
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
-
 import math
+from dataclasses import asdict, dataclass
 
 import mujoco
 import numpy as np
