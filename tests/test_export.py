@@ -405,6 +405,8 @@ def test_report_is_self_contained(run):
     srcs = re.findall(r'src="([^"]*)"', html)
     assert srcs and all(s.startswith("data:") for s in srcs)
     assert "takeoff_time_s" in html and "Filmstrip" in html
+    onset = run["metrics"]["extension_onset_s"]["hip"]  # per-joint metrics spelled out, 4 digits
+    assert f"hip: {onset:.4g}, knee: " in html
 
 
 # ---- errors ---------------------------------------------------------------------------------------

@@ -91,6 +91,13 @@ def test_hip_extension_finishes_before_take_off(typical_jump, model):
     assert np.degrees(traj.qpos[k, model.jnt_qposadr[model.joint("hip_flexion_r").id]]) < 10  # nearly extended
 
 
+def test_the_joints_start_extending_proximal_to_distal(typical_jump):
+    """Squat jumps extend hip, then knee, then ankle (REFERENCE.md section 6). The peaks of the
+    extension velocities are not in that order here: all three come at take-off (see README)."""
+    onset = typical_jump[1].extension_onset_s
+    assert onset["hip"] < onset["knee"] < onset["ankle"]
+
+
 def test_the_jump_is_upright_and_in_the_plane_of_the_legs(typical_jump):
     m = typical_jump[1]
     assert m.off_sagittal_excursion_deg < 10.0  # knees over the toes, no leg twist

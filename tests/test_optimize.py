@@ -13,7 +13,7 @@ from jumpsim.optimize.bremermann import quartic_coefficients, stationary_points
 from jumpsim.optimize.checkpoint import Checkpointer, checkpoint_path
 from jumpsim.optimize.objectives import (POSTURE_APEX_M_PER_DEG, POSTURE_LIMITS_DEG, POSTURE_MISS_M_PER_DEG,
                                          PENALTY_PER_M, TOLERANCE_M, UNSTABLE_SCORE_MAX)
-from jumpsim.metrics import OFF_SAGITTAL_DOFS, flight_rotation_deg
+from jumpsim.metrics import EXTENSION_ONSET_DPS, OFF_SAGITTAL_DOFS, flight_rotation_deg, joint_extension
 from jumpsim.model import build
 from jumpsim.pattern import Pattern
 
@@ -260,6 +260,22 @@ def test_flight_rotation_of_a_rigidly_spinning_body_is_its_spin_times_the_flight
     assert got == pytest.approx(np.degrees(spin * 2 * v / 9.81), rel=1e-9)  # L / I = spin for a rigid body
     assert flight_rotation_deg(FakeJump(v, spin=-spin)) == pytest.approx(got)
     assert flight_rotation_deg(FakeJump(0, k=None, spin=spin)) == 0.0  # no flight, no rotation
+
+
+def test_joint_extension_timing_of_known_velocity_ramps():
+    """Hip extension (-flexion velocity) ramping 0 -> 1000 deg/s over 50..150 ms, ankle plantar
+    flexion (-dorsiflexion) 0 -> 500 deg/s over 100..150 ms, knee still; take-off at 150 ms."""
+    jump, model = FakeJump(2.0), build()
+    dof = lambda joint: model.jnt_dofadr[model.joint(joint).id]  # noqa: E731
+    t = jump.time
+    jump.qvel[:, dof("hip_flexion_r")] = -np.radians(1000.0) * np.clip((t - 0.05) / 0.1, 0.0, 1.0)
+    jump.qvel[:, dof("ankle_angle_r")] = -np.radians(500.0) * np.clip((t - 0.10) / 0.05, 0.0, 1.0)
+    onset, when, peak = joint_extension(jump)
+    assert onset["hip"] == pytest.approx(0.05 + 0.1 * EXTENSION_ONSET_DPS / 1000.0, abs=0.0011)
+    assert onset["ankle"] == pytest.approx(0.10 + 0.05 * EXTENSION_ONSET_DPS / 500.0, abs=0.0011)
+    assert onset["knee"] is None  # it never extends
+    assert when["hip"] == when["ankle"] == pytest.approx(0.149)  # the last sample on the ground
+    assert peak["hip"] == pytest.approx(990.0) and peak["ankle"] == pytest.approx(490.0)
 
 
 @pytest.mark.parametrize("measure", ["off_sagittal", "flight_rotation"])

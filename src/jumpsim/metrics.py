@@ -11,6 +11,10 @@ angle (either leg) from the start squat (how far the legs twist or the knees mov
 Flight rotation: how far the whole body turns in the flight (take-off to landing at take-off
 height), |angular momentum about the BCM| / moment of inertia x flight time 2 v/g, about the
 lateral axis: a jump that takes off spinning backwards or forwards lands on its back or face.
+Joint extension timing (hip, knee, ankle; right leg, the legs are alike): per joint, the extension
+onset, the first time it extends faster than 30 deg/s (clearly moving, where a held squat has 0), its
+peak extension velocity on the ground and when it is reached (the joint sequence of squat-jump
+studies: proximal to distal in people, REFERENCE.md section 6).
 """
 from __future__ import annotations
 
@@ -29,6 +33,9 @@ PUSHOFF_GRF_FRACTION = 0.02
 FORCE_ONSET_FRACTION = 0.25   # of a muscle's rise from its holding force to its push-off peak
 FORCE_RISE_MIN_FRACTION = 0.02  # of F_max: a smaller rise is no onset (the muscle was not used)
 OFF_SAGITTAL_DOFS = ("hip_adduction", "hip_rotation", "subtalar_angle")
+EXTENSION_ONSET_DPS = 30.0
+EXTENDING_JOINTS = {"hip": ("hip_flexion_r", -1.0), "knee": ("knee_angle_r", 1.0),  # joint, sign of extension
+                    "ankle": ("ankle_angle_r", -1.0)}
 SEGMENT_GROUPS = {"HAT": ("HAT",), "thighs": ("thigh_l", "thigh_r"), "shanks": ("shank_l", "shank_r"),
                   "feet": ("foot_l", "foot_r", "toes_l", "toes_r")}
 
@@ -49,6 +56,9 @@ class JumpMetrics:
     force_onset_s: dict[str, float | None]
     off_sagittal_excursion_deg: float
     flight_rotation_deg: float
+    extension_onset_s: dict[str, float | None]
+    peak_extension_time_s: dict[str, float]
+    peak_extension_velocity_dps: dict[str, float]
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -121,6 +131,21 @@ def flight_rotation_deg(traj: Trajectory) -> float:
     return math.degrees(abs(data.subtree_angmom[0, 1]) / inertia * 2.0 * vz / traj.gravity)
 
 
+def joint_extension(traj: Trajectory, end: int | None = None) -> tuple[dict, dict, dict]:
+    """Per joint of EXTENDING_JOINTS, up to `end` (default: take-off): extension onset (s; None if it
+    never extends faster than EXTENSION_ONSET_DPS), time of the peak extension velocity (s) and that
+    peak (deg/s)."""
+    model = build()
+    end = (takeoff_index(traj) or len(traj.time)) if end is None else end
+    onset, when, peak = {}, {}, {}
+    for name, (joint, sign) in EXTENDING_JOINTS.items():
+        v = sign * np.degrees(traj.qvel[:end, model.jnt_dofadr[model.joint(joint).id]])
+        top, first = int(np.argmax(v)), int(np.argmax(v > EXTENSION_ONSET_DPS))
+        onset[name] = float(traj.time[first]) if v[first] > EXTENSION_ONSET_DPS else None
+        when[name], peak[name] = float(traj.time[top]), float(v[top])
+    return onset, when, peak
+
+
 def metrics(traj: Trajectory, standing_bcm_height_m: float | None = None) -> JumpMetrics:
     if standing_bcm_height_m is None:
         from jumpsim.pose import standing_bcm_height
@@ -134,6 +159,7 @@ def metrics(traj: Trajectory, standing_bcm_height_m: float | None = None) -> Jum
     vz = float(traj.bcm_vel[k, 2]) if k is not None else None
     flight = max(vz, 0.0) ** 2 / (2 * traj.gravity) if vz is not None else 0.0
     onsets = force_onsets(traj, end)
+    extension_onset, peak_time, peak_velocity = joint_extension(traj, end)
     return JumpMetrics(
         took_off=k is not None,
         takeoff_time_s=float(traj.time[k]) if k is not None else None,
@@ -149,6 +175,9 @@ def metrics(traj: Trajectory, standing_bcm_height_m: float | None = None) -> Jum
         force_onset_s=onsets,
         off_sagittal_excursion_deg=off_sagittal_excursion_deg(traj, end),
         flight_rotation_deg=flight_rotation_deg(traj),
+        extension_onset_s=extension_onset,
+        peak_extension_time_s=peak_time,
+        peak_extension_velocity_dps=peak_velocity,
     )
 
 

@@ -14,6 +14,17 @@ def _uri(path: Path) -> str:
     return f"data:{MIME[path.suffix]};base64,{base64.b64encode(path.read_bytes()).decode('ascii')}"
 
 
+def _cell(v) -> str:
+    """A metric as table text: floats to 4 digits, lists and per-group/per-joint dicts spelled out."""
+    if isinstance(v, float):
+        return f"{v:.4g}"
+    if isinstance(v, list):
+        return ", ".join(map(_cell, v))
+    if isinstance(v, dict):
+        return ", ".join(f"{k}: {_cell(x)}" for k, x in v.items())
+    return str(v)
+
+
 def report_html(paths: dict, metrics: dict | None) -> str:
     parts = ["<!DOCTYPE html>", '<html lang="en"><head><meta charset="utf-8">',
              "<title>jumpsim: simulated squat jump</title>",
@@ -24,8 +35,7 @@ def report_html(paths: dict, metrics: dict | None) -> str:
     if metrics:
         parts.append("<h2>Metrics</h2><table>")
         for k, v in metrics.items():
-            val = ", ".join(map(str, v)) if isinstance(v, list) else (f"{v:.4g}" if isinstance(v, float) else v)
-            parts.append(f"<tr><th>{html.escape(k)}</th><td>{html.escape(str(val))}</td></tr>")
+            parts.append(f"<tr><th>{html.escape(k)}</th><td>{html.escape(_cell(v))}</td></tr>")
         parts.append("</table>")
     if "mp4" in paths:
         parts.append("<h2>Video (real time)</h2>"
