@@ -33,7 +33,7 @@ PUSHOFF_GRF_FRACTION = 0.02
 FORCE_ONSET_FRACTION = 0.25   # of a muscle's rise from its holding force to its push-off peak
 FORCE_RISE_MIN_FRACTION = 0.02  # of F_max: a smaller rise is no onset (the muscle was not used)
 OFF_SAGITTAL_DOFS = ("hip_adduction", "hip_rotation", "subtalar_angle")
-EXTENSION_ONSET_DPS = 30.0
+EXTENSION_ONSET_DPS = 30.0  # deg/s: a joint extending faster has started to extend
 EXTENDING_JOINTS = {"hip": ("hip_flexion_r", -1.0), "knee": ("knee_angle_r", 1.0),  # joint, sign of extension
                     "ankle": ("ankle_angle_r", -1.0)}
 SEGMENT_GROUPS = {"HAT": ("HAT",), "thighs": ("thigh_l", "thigh_r"), "shanks": ("shank_l", "shank_r"),
@@ -136,7 +136,9 @@ def joint_extension(traj: Trajectory, end: int | None = None) -> tuple[dict, dic
     never extends faster than EXTENSION_ONSET_DPS), time of the peak extension velocity (s) and that
     peak (deg/s)."""
     model = build()
-    end = (takeoff_index(traj) or len(traj.time)) if end is None else end
+    if end is None:
+        k = takeoff_index(traj)
+        end = len(traj.time) if k is None else k
     onset, when, peak = {}, {}, {}
     for name, (joint, sign) in EXTENDING_JOINTS.items():
         v = sign * np.degrees(traj.qvel[:end, model.jnt_dofadr[model.joint(joint).id]])
