@@ -1,7 +1,8 @@
 """Optimizes the patterns shipped in jumpsim/data: the maximal jumps from the 80..130% squats and the
 sub-maximal jumps from the typical squat, reproducibly (CMA-ES, fixed seeds and budgets).
 
-    python tools/ship_optimal_patterns.py [--budget 6000] [--seeds 0 1] [--work DIR] [--data DIR]
+    python tools/ship_optimal_patterns.py [--budget 6000] [--seeds 0 1] [--dip-seeds 2 3 4]
+        [--dip-budget 10000] [--work DIR] [--data DIR]
 
 The 39-parameter search has many local optima, so one run from one start is not enough:
   1. the typical squat (100%): one run per seed from the naive squat jump; the best is kept;
@@ -9,8 +10,12 @@ The 39-parameter search has many local optima, so one run from one start is not 
      its inner neighbour's best pattern and from the naive start (first seed); the best is kept;
   3. a sweep: where a neighbour's pattern jumps higher from a squat than its own best, that squat is
      optimized again from it;
-  4. sub-maximal jumps from the typical squat at SUBMAXIMAL_PERCENTS of its maximal flight height
-     (least effort, started from the maximal pattern with scaled magnitudes).
+  4. dips: a squat whose best jumps lower than both neighbours' (the maximal height should change
+     smoothly with the squat) is searched again, once per --dip-seeds seed: from the inner
+     neighbour's best, the outer neighbour's best and the naive start, with --dip-budget simulations;
+  5. sub-maximal jumps from the typical squat at SUBMAXIMAL_PERCENTS of its maximal flight height
+     (least effort, started from the maximal pattern just chosen, magnitudes scaled: never from the
+     installed package's data, which may be older).
 Every run is a `jumpsim.optimize.optimize` call with a pattern file in --work (checkpointed: an
 interrupted run resumes; a finished one is not run again); the winners are written to --data
 (atomically) with their provenance plus this procedure, and the typical squat's maximal jump also
@@ -65,11 +70,14 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--budget", type=int, default=6000)
     ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1])
+    ap.add_argument("--dip-seeds", type=int, nargs=3, default=[2, 3, 4])
+    ap.add_argument("--dip-budget", type=int, default=10000)
     ap.add_argument("--work", type=Path, default=Path("optimal_runs"))
     ap.add_argument("--data", type=Path, default=Path(__file__).resolve().parents[1] / "src/jumpsim/data")
     args = ap.parse_args()
     args.work.mkdir(parents=True, exist_ok=True)
-    procedure = f"tools/ship_optimal_patterns.py --budget {args.budget} --seeds {' '.join(map(str, args.seeds))}"
+    procedure = (f"tools/ship_optimal_patterns.py --budget {args.budget} --seeds {' '.join(map(str, args.seeds))} "
+                 f"--dip-seeds {' '.join(map(str, args.dip_seeds))} --dip-budget {args.dip_budget}")
     best: dict[int, tuple[float, Path]] = {}  # squat -> (score, run file)
 
     def consider(squat: int, run_file: Path) -> None:
@@ -91,15 +99,25 @@ def main() -> None:
                 consider(squat, run(args.work, f"max{squat}_sweep_from{other}", squat_percent=squat,
                                     seed=args.seeds[0], budget=args.budget, x0=pattern(best[other][1]),
                                     x0_label=max_name(other)))
+    for lower, squat, upper in zip(squats, squats[1:], squats[2:]):
+        if best[squat][0] > max(best[lower][0], best[upper][0]):
+            inner, outer = (upper, lower) if squat < 100 else (lower, upper)  # inner: nearer the typical squat
+            starts = [(f"from{n}", pattern(best[n][1]), max_name(n)) for n in (inner, outer)] + [("naive", None, None)]
+            for seed, (tag, x0, label) in zip(args.dip_seeds, starts):
+                consider(squat, run(args.work, f"max{squat}_dip_{tag}_s{seed}", squat_percent=squat, seed=seed,
+                                    budget=args.dip_budget, x0=x0, x0_label=label))
     for squat in squats:
         ship(best[squat][1], args.data / max_name(squat), procedure)
         print(f"shipped {max_name(squat)}: score {best[squat][0]:.4f} from {best[squat][1].name}")
     ship(best[100][1], args.data / "example_pattern.json", procedure)
-    maximal = json.loads((args.data / max_name(100)).read_text())
-    flight = maximal["provenance"]["flight_height_m"]
+    maximal = pattern(best[100][1])
+    flight = json.loads(best[100][1].read_text())["provenance"]["flight_height_m"]
     for percent in SUBMAXIMAL_PERCENTS:
+        scale = percent / 100.0  # the start: the maximal pattern just chosen, magnitudes scaled
         run_file = run(args.work, f"sub100_h{percent}", squat_percent=100, height_percent=percent,
-                       seed=args.seeds[0], budget=args.budget, max_height_m=flight)
+                       seed=args.seeds[0], budget=args.budget, max_height_m=flight,
+                       x0=Pattern(maximal.onset, maximal.offset, maximal.magnitude * scale),
+                       x0_label=f"{max_name(100)}, magnitudes x {scale:g}")
         name = f"target_height_squat100_height{percent}.json"
         ship(run_file, args.data / name, procedure)
         print(f"shipped {name}")
