@@ -14,8 +14,9 @@ The 39-parameter search has many local optima, so one run from one start is not 
      smoothly with the squat) is searched again, once per --dip-seeds seed: from the inner
      neighbour's best, the outer neighbour's best and the naive start, with --dip-budget simulations;
   5. sub-maximal jumps from the typical squat at SUBMAXIMAL_PERCENTS of its maximal flight height
-     (least effort, started from the maximal pattern just chosen, magnitudes scaled: never from the
-     installed package's data, which may be older).
+     (least effort), by continuation downwards in height (SUBMAXIMAL_CHAIN: 90, 75, 60, 50%), each
+     started from the jump before it (first the maximal one) with magnitudes scaled to the new height;
+     always from the patterns just chosen, never from the installed package's data.
 Every run is a `jumpsim.optimize.optimize` call with a pattern file in --work (checkpointed: an
 interrupted run resumes; a finished one is not run again); the winners are written to --data
 (atomically) with their provenance plus this procedure, and the typical squat's maximal jump also
@@ -34,7 +35,8 @@ from jumpsim.pattern import Pattern
 from jumpsim.pose import start_state
 
 SQUATS_INWARD_FIRST = ((90, 100), (80, 90), (110, 100), (120, 110), (130, 120))  # (squat, inner neighbour)
-SUBMAXIMAL_PERCENTS = (50, 75)
+SUBMAXIMAL_PERCENTS = (50, 75)  # shipped
+SUBMAXIMAL_CHAIN = (90, 75, 60, 50)  # optimized in this order, each from the one before
 
 
 def max_name(squat: int) -> str:
@@ -110,17 +112,19 @@ def main() -> None:
         ship(best[squat][1], args.data / max_name(squat), procedure)
         print(f"shipped {max_name(squat)}: score {best[squat][0]:.4f} from {best[squat][1].name}")
     ship(best[100][1], args.data / "example_pattern.json", procedure)
-    maximal = pattern(best[100][1])
     flight = json.loads(best[100][1].read_text())["provenance"]["flight_height_m"]
-    for percent in SUBMAXIMAL_PERCENTS:
-        scale = percent / 100.0  # the start: the maximal pattern just chosen, magnitudes scaled
+    previous, previous_percent, label = pattern(best[100][1]), 100, max_name(100)
+    for percent in SUBMAXIMAL_CHAIN:
+        scale = percent / previous_percent  # the start: the previous jump, magnitudes scaled
         run_file = run(args.work, f"sub100_h{percent}", squat_percent=100, height_percent=percent,
                        seed=args.seeds[0], budget=args.budget, max_height_m=flight,
-                       x0=Pattern(maximal.onset, maximal.offset, maximal.magnitude * scale),
-                       x0_label=f"{max_name(100)}, magnitudes x {scale:g}")
-        name = f"target_height_squat100_height{percent}.json"
-        ship(run_file, args.data / name, procedure)
-        print(f"shipped {name}")
+                       x0=Pattern(previous.onset, previous.offset, previous.magnitude * scale),
+                       x0_label=f"{label}, magnitudes x {scale:g}")
+        if percent in SUBMAXIMAL_PERCENTS:
+            name = f"target_height_squat100_height{percent}.json"
+            ship(run_file, args.data / name, procedure)
+            print(f"shipped {name}")
+        previous, previous_percent, label = pattern(run_file), percent, f"the {percent}% jump"
 
 
 if __name__ == "__main__":
