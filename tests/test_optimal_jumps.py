@@ -142,7 +142,7 @@ def test_submaximal_jumps_keep_the_relative_timing(height, submaximal_jumps, typ
     """van Zandwijk et al. 2000: relative timing nearly unchanged. Each main muscle's force rises at
     about the same time before take-off as in the maximal jump (within 70 ms, 40 ms on average),
     every one of them used, the rectus femoris still last. Not met yet: the shipped least-effort
-    jumps leave the soleus unused (50%) or shift the hip extensors' onsets by ~95 ms (75%)."""
+    jumps leave the soleus unused (README)."""
     main = MONOARTICULAR + BIARTICULAR
 
     def before_takeoff(m):  # force onsets of the main muscles, relative to take-off (s); nan if unused
