@@ -136,12 +136,10 @@ def joint_extension(traj: Trajectory, end: int | None = None) -> tuple[dict, dic
     never extends faster than EXTENSION_ONSET_DPS), time of the peak extension velocity (s) and that
     peak (deg/s)."""
     model = build()
-    if end is None:
-        k = takeoff_index(traj)
-        end = len(traj.time) if k is None else k
+    qvel = traj.qvel[:takeoff_index(traj) if end is None else end]  # as off_sagittal_excursion_deg
     onset, when, peak = {}, {}, {}
     for name, (joint, sign) in EXTENDING_JOINTS.items():
-        v = sign * np.degrees(traj.qvel[:end, model.jnt_dofadr[model.joint(joint).id]])
+        v = sign * np.degrees(qvel[:, model.jnt_dofadr[model.joint(joint).id]])
         top, first = int(np.argmax(v)), int(np.argmax(v > EXTENSION_ONSET_DPS))
         onset[name] = float(traj.time[first]) if v[first] > EXTENSION_ONSET_DPS else None
         when[name], peak[name] = float(traj.time[top]), float(v[top])
