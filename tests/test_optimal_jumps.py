@@ -6,7 +6,7 @@ from importlib import resources
 import numpy as np
 import pytest
 
-from jumpsim.metrics import metrics, muscle_moments, range_excess_deg, segment_power, takeoff_index
+from jumpsim.metrics import countermovement, metrics, muscle_moments, range_excess_deg, segment_power, takeoff_index
 from jumpsim.model import GROUPS
 from jumpsim.optimize.run import shipped_max_squats
 from jumpsim.optimize.space import BIARTICULAR
@@ -74,6 +74,16 @@ def test_shipped_jumps_keep_the_joints_in_their_ranges(maximal_jumps, submaximal
     for traj in trajectories:
         excess = range_excess_deg(traj, model)
         assert max(excess.values()) < 5.0, {k: round(v, 1) for k, v in excess.items() if v > 0.5}
+
+
+def test_jumps_from_a_squat_only_rise(maximal_jumps, submaximal_jumps):
+    """Squat jumps: from every squat up to 120% and in the sub-maximal jumps the BCM sinks less than
+    2 mm before it rises. From the nearly erect 130% squat the optimum is allowed its small
+    countermovement (README), which the start squat does not forbid."""
+    trajectories = {f"max {p}%": j[2] for p, j in maximal_jumps.items() if p <= 120}
+    trajectories.update({f"{h}% height": j[2] for h, j in submaximal_jumps.items()})
+    dips = {name: countermovement(traj) for name, traj in trajectories.items()}
+    assert max(dips.values()) < 0.002, {name: round(d * 1e3, 1) for name, d in dips.items()}
 
 
 def test_typical_maximal_jump_is_in_the_literature_ranges(typical_jump):

@@ -14,7 +14,8 @@ from jumpsim.optimize.bremermann import quartic_coefficients, stationary_points
 from jumpsim.optimize.checkpoint import Checkpointer, checkpoint_path
 from jumpsim.optimize.objectives import (POSTURE_APEX_M_PER_DEG, POSTURE_LIMITS_DEG, POSTURE_MISS_M_PER_DEG,
                                          PENALTY_PER_M, TOLERANCE_M, UNSTABLE_SCORE_MAX)
-from jumpsim.metrics import EXTENSION_ONSET_DPS, OFF_SAGITTAL_DOFS, flight_rotation_deg, joint_extension
+from jumpsim.metrics import (EXTENSION_ONSET_DPS, OFF_SAGITTAL_DOFS, countermovement, flight_rotation_deg,
+                             joint_extension)
 from jumpsim.model import build
 from jumpsim.pattern import Pattern
 
@@ -261,6 +262,16 @@ def test_flight_rotation_of_a_rigidly_spinning_body_is_its_spin_times_the_flight
     assert got == pytest.approx(np.degrees(spin * 2 * v / 9.81), rel=1e-9)  # L / I = spin for a rigid body
     assert flight_rotation_deg(FakeJump(v, spin=-spin)) == pytest.approx(got)
     assert flight_rotation_deg(FakeJump(0, k=None, spin=spin)) == 0.0  # no flight, no rotation
+
+
+def test_countermovement_is_the_bcm_dip_below_the_start_before_take_off():
+    jump = FakeJump(2.0)  # take-off at 150 ms
+    t = jump.time
+    jump.bcm_pos[:, 2] = 0.7 - 0.013 * np.sin(np.pi * np.clip(t / 0.1, 0.0, 1.0)) + 3.0 * np.clip(t - 0.1, 0.0, None)
+    jump.bcm_pos[170:, 2] = 0.5  # after take-off (a landing) does not count
+    assert countermovement(jump) == pytest.approx(0.013, rel=1e-3)
+    assert countermovement(FakeJump(2.0)) == 0.0  # rising all the way
+    assert countermovement(FakeJump(0, k=None, top=0.6)) == pytest.approx(0.1)  # no take-off: the whole window
 
 
 def test_joint_extension_timing_of_known_velocity_ramps():

@@ -11,9 +11,13 @@ The 39-parameter search has many local optima, so one run from one start is not 
   3. a sweep to a fixed point: each squat is optimized again from each neighbour's best pattern that
      it was not yet started from, round after round (at most --sweep-rounds), until a round improves
      no squat by more than IMPROVEMENT_M of apex; a better neighbour pulls its neighbours along;
-  4. dips: a squat whose best jumps lower than both neighbours' (the maximal height should change
-     smoothly with the squat) is searched again, once per --dip-seeds seed: from the inner
-     neighbour's best, the outer neighbour's best and the naive start, with --dip-budget simulations;
+  4. second looks, once per --dip-seeds seed with --dip-budget simulations:
+     - a dip, a squat whose best jumps lower than both neighbours' (the maximal height should change
+       smoothly with the squat): from the inner neighbour's best, the outer neighbour's best and the
+       naive start;
+     - the two ends of the squat range, which have one neighbour each, so the sweeps help them
+       least: from the inner neighbour's best and twice from the naive start;
+     then the sweep of step 3 again, so a better second look reaches its neighbours;
   5. sub-maximal jumps from the typical squat at SUBMAXIMAL_PERCENTS of its maximal flight height:
      the least-effort amplitude gains of the maximal pattern just chosen (timing "maximal", never the
      installed package's data), --submax-budget simulations each.
@@ -101,26 +105,42 @@ def main() -> None:
                             x0_label=shipped_max_pattern_name(inner)))
     squats = sorted(best)
     neighbours = {s: [n for n in squats[max(i - 1, 0):i + 2] if n != s] for i, s in enumerate(squats)}
-    for sweep in range(1, args.sweep_rounds + 1):
-        before = {s: best[s][0] for s in squats}
-        for squat in squats:
-            for other in neighbours[squat]:
-                start = best[other][1]
-                if (squat, start) not in started:
-                    started.add((squat, start))
-                    consider(squat, run(args.work, f"max{squat}_sweep{sweep}_from{other}", squat_percent=squat,
-                                        seed=args.seeds[0], budget=args.budget, x0=pattern(start),
-                                        x0_label=shipped_max_pattern_name(other)))
-        if all(before[s] - best[s][0] <= IMPROVEMENT_M for s in squats):
-            break
-    for lower, squat, upper in zip(squats, squats[1:], squats[2:]):
-        if best[squat][0] > max(best[lower][0], best[upper][0]):
-            inner, outer = (upper, lower) if squat < 100 else (lower, upper)  # inner: nearer the typical squat
-            starts = [(f"from{n}", pattern(best[n][1]), shipped_max_pattern_name(n)) for n in (inner, outer)]
-            starts.append(("naive", NAIVE["x0"], NAIVE["x0_label"]))
-            for seed, (tag, x0, label) in zip(args.dip_seeds, starts):
-                consider(squat, run(args.work, f"max{squat}_dip_{tag}_s{seed}", squat_percent=squat, seed=seed,
-                                    budget=args.dip_budget, x0=x0, x0_label=label))
+    rounds_run = 0
+
+    def sweep_to_fixed_point() -> None:
+        nonlocal rounds_run
+        for _ in range(args.sweep_rounds):
+            rounds_run += 1
+            before = {s: best[s][0] for s in squats}
+            for squat in squats:
+                for other in neighbours[squat]:
+                    start = best[other][1]
+                    if (squat, start) not in started:
+                        started.add((squat, start))
+                        consider(squat, run(args.work, f"max{squat}_sweep{rounds_run}_from{other}",
+                                            squat_percent=squat, seed=args.seeds[0], budget=args.budget,
+                                            x0=pattern(start), x0_label=shipped_max_pattern_name(other)))
+            if all(before[s] - best[s][0] <= IMPROVEMENT_M for s in squats):
+                return
+
+    sweep_to_fixed_point()
+    second_looks = []  # (squat, starts): each start a (tag, x0, x0 label)
+    naive = ("naive", NAIVE["x0"], NAIVE["x0_label"])
+    for i, squat in enumerate(squats):
+        lower = squats[i - 1] if i > 0 else None
+        upper = squats[i + 1] if i + 1 < len(squats) else None
+        inner, outer = (upper, lower) if squat < 100 else (lower, upper)  # inner: nearer the typical squat
+        from_inner = (f"from{inner}", pattern(best[inner][1]), shipped_max_pattern_name(inner))
+        if outer is None:
+            second_looks.append((squat, [from_inner, naive, naive]))
+        elif best[squat][0] > max(best[inner][0], best[outer][0]):
+            second_looks.append((squat, [from_inner, (f"from{outer}", pattern(best[outer][1]),
+                                                      shipped_max_pattern_name(outer)), naive]))
+    for squat, starts in second_looks:
+        for seed, (tag, x0, label) in zip(args.dip_seeds, starts):
+            consider(squat, run(args.work, f"max{squat}_dip_{tag}_s{seed}", squat_percent=squat, seed=seed,
+                                budget=args.dip_budget, x0=x0, x0_label=label))
+    sweep_to_fixed_point()
     for squat in squats:
         ship(best[squat][1], args.data / shipped_max_pattern_name(squat), procedure)
         print(f"shipped {shipped_max_pattern_name(squat)}: score {best[squat][0]:.4f} from {best[squat][1].name}")

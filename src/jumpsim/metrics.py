@@ -6,6 +6,8 @@ force plates time it (onset when the force leaves body weight by a few SD of qui
 5 SD in Owen et al. 2014, J Strength Cond Res 28:1552; a simulated stance has no noise, so a fixed
 2% BW). Flight height: v_takeoff^2 / 2g; apex: BCM height at
 take-off plus the flight height (the paper's objective, m g h + m hdot^2 / 2, as a height).
+Countermovement: how far the BCM sinks below its start height before take-off (0 for a squat jump
+that only rises; a countermovement jump's dip, its depth as in countermovement-jump studies).
 Off-sagittal excursion: the largest change, on the ground, of hip adduction, hip rotation or subtalar
 angle (either leg) from the start squat (how far the legs twist or the knees move in or out).
 Flight rotation: how far the whole body turns in the flight (take-off to landing at take-off
@@ -48,6 +50,7 @@ class JumpMetrics:
     flight_height_m: float
     apex_bcm_height_m: float
     start_bcm_height_m: float
+    countermovement_m: float
     standing_bcm_height_m: float
     takeoff_vertical_velocity_mps: float | None
     peak_vertical_grf_bw: float
@@ -79,6 +82,14 @@ def apex_height(traj: Trajectory) -> float:
         return float(traj.bcm_pos[:, 2].max())
     vz = traj.bcm_vel[k, 2]
     return float(traj.bcm_pos[k, 2] + max(vz, 0.0) ** 2 / (2 * traj.gravity))
+
+
+def countermovement(traj: Trajectory) -> float:
+    """How far (m) the BCM sinks below its start height before take-off (or in the whole window
+    without one): 0 for a jump that only rises."""
+    k = takeoff_index(traj)
+    z = traj.bcm_pos[: len(traj.time) if k is None else k + 1, 2]
+    return float(z[0] - z.min())
 
 
 def force_onsets(traj: Trajectory, end: int | None = None, f_max: np.ndarray | None = None) -> dict[str, float | None]:
@@ -179,6 +190,7 @@ def metrics(traj: Trajectory, standing_bcm_height_m: float | None = None) -> Jum
         flight_height_m=float(flight),
         apex_bcm_height_m=apex_height(traj),
         start_bcm_height_m=float(z[0]),
+        countermovement_m=countermovement(traj),
         standing_bcm_height_m=float(standing_bcm_height_m),
         takeoff_vertical_velocity_mps=vz,
         peak_vertical_grf_bw=float(fz[peak] / traj.body_weight_n),
