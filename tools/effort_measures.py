@@ -1,0 +1,74 @@
+"""Which amplitude gains (monoarticular, biarticular) of the typical squat's maximal program give the
+least effort for a sub-maximal jump, under several effort measures: does the measure decide whether
+the biarticular muscles are cut most (van Zandwijk et al. 2000)?
+
+    python tools/effort_measures.py [--grid 25] [--lowest 0.4] [--heights 50 75]
+
+Simulates the program on a grid of gains in [--lowest, 1]^2, follows each height's iso-height line
+(for every biarticular gain, the monoarticular gain that flies exactly that high, interpolated
+linearly between grid points) and prints, per measure, the gains of least effort along it. Measures,
+each integrated over the whole window like the shipped objective (TargetHeight.effort):
+  - F_max a^2, the shipped objective's;
+  - F_max L_opt a^2, weighted by muscle volume (which metabolic cost scales with);
+  - a^2, every muscle alike;
+  - F_max a^3, cubed activation, which spreads the load over more muscles.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+
+from jumpsim.model import build
+from jumpsim.muscles import MuscleTable
+from jumpsim.optimize.objectives import flight_height
+from jumpsim.optimize.space import MotorProgram
+from jumpsim.pattern import Pattern
+from jumpsim.pose import start_state
+from jumpsim.simulate import simulate_many
+
+DATA = Path(__file__).resolve().parents[1] / "src/jumpsim/data"
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--grid", type=int, default=25)
+    ap.add_argument("--lowest", type=float, default=0.4)
+    ap.add_argument("--heights", type=float, nargs="+", default=[50, 75], help="% of the maximal flight height")
+    args = ap.parse_args()
+    model, start = build(), start_state(100)
+    doc = json.loads((DATA / "max_height_squat100.json").read_text())
+    program = MotorProgram(Pattern.from_dict(doc))
+    table = MuscleTable.of(model)
+    measures = {"F_max a^2": (table.f_max, 2), "F_max L_opt a^2": (table.f_max * table.l_opt, 2),
+                "a^2": (np.ones(model.nu), 2), "F_max a^3": (table.f_max, 3)}
+    gains = np.linspace(args.lowest, 1.0, args.grid)
+    flight = np.zeros((args.grid, args.grid))  # [monoarticular, biarticular gain]
+    efforts = {name: np.zeros_like(flight) for name in measures}
+    for i, mono in enumerate(gains):  # a row at a time: trajectories are large
+        trajs = simulate_many([program.pattern((mono, bi)) for bi in gains], start, model=model)
+        flight[i] = [flight_height(t) for t in trajs]
+        for name, (w, power) in measures.items():
+            efforts[name][i] = [(t.activation ** power).sum(0) @ w / w.sum() * t.timestep for t in trajs]
+    for percent in args.heights:
+        target = percent / 100 * doc["provenance"]["flight_height_m"]
+        line = []  # (bi gain, mono gain, {measure: effort})
+        for j, bi in enumerate(gains):
+            up = np.nonzero((flight[:-1, j] < target) & (flight[1:, j] >= target))[0]
+            if not up.size:
+                continue
+            i = up[0]
+            w = (target - flight[i, j]) / (flight[i + 1, j] - flight[i, j])
+            line.append((bi, gains[i] + w * (gains[i + 1] - gains[i]),
+                         {name: (1 - w) * e[i, j] + w * e[i + 1, j] for name, e in efforts.items()}))
+        print(f"{percent:g}% of the maximal flight height ({target:.4f} m), {len(line)} points on its line "
+              f"(grid step {gains[1] - gains[0]:.3f}):")
+        for name in measures:
+            bi, mono, _ = min(line, key=lambda p: p[2][name])
+            print(f"  {name:16s} least effort at gains monoarticular {mono:.3f}, biarticular {bi:.3f}")
+
+
+if __name__ == "__main__":
+    main()
