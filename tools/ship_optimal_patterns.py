@@ -105,25 +105,24 @@ def main() -> None:
                             x0_label=shipped_max_pattern_name(inner)))
     squats = sorted(best)
     neighbours = {s: [n for n in squats[max(i - 1, 0):i + 2] if n != s] for i, s in enumerate(squats)}
-    rounds_run = 0
 
-    def sweep_to_fixed_point() -> None:
-        nonlocal rounds_run
-        for _ in range(args.sweep_rounds):
-            rounds_run += 1
+    def sweep_to_fixed_point(first_round: int) -> int:
+        """Sweep rounds numbered from first_round (they name the runs); returns the last one."""
+        for sweep in range(first_round, first_round + args.sweep_rounds):
             before = {s: best[s][0] for s in squats}
             for squat in squats:
                 for other in neighbours[squat]:
                     start = best[other][1]
                     if (squat, start) not in started:
                         started.add((squat, start))
-                        consider(squat, run(args.work, f"max{squat}_sweep{rounds_run}_from{other}",
+                        consider(squat, run(args.work, f"max{squat}_sweep{sweep}_from{other}",
                                             squat_percent=squat, seed=args.seeds[0], budget=args.budget,
                                             x0=pattern(start), x0_label=shipped_max_pattern_name(other)))
             if all(before[s] - best[s][0] <= IMPROVEMENT_M for s in squats):
-                return
+                break
+        return sweep
 
-    sweep_to_fixed_point()
+    last_round = sweep_to_fixed_point(1)
     second_looks = []  # (squat, starts): each start a (tag, x0, x0 label)
     naive = ("naive", NAIVE["x0"], NAIVE["x0_label"])
     for i, squat in enumerate(squats):
@@ -140,7 +139,7 @@ def main() -> None:
         for seed, (tag, x0, label) in zip(args.dip_seeds, starts):
             consider(squat, run(args.work, f"max{squat}_dip_{tag}_s{seed}", squat_percent=squat, seed=seed,
                                 budget=args.dip_budget, x0=x0, x0_label=label))
-    sweep_to_fixed_point()
+    sweep_to_fixed_point(last_round + 1)
     for squat in squats:
         ship(best[squat][1], args.data / shipped_max_pattern_name(squat), procedure)
         print(f"shipped {shipped_max_pattern_name(squat)}: score {best[squat][0]:.4f} from {best[squat][1].name}")

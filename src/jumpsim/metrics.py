@@ -84,11 +84,10 @@ def apex_height(traj: Trajectory) -> float:
     return float(traj.bcm_pos[k, 2] + max(vz, 0.0) ** 2 / (2 * traj.gravity))
 
 
-def countermovement(traj: Trajectory) -> float:
-    """How far (m) the BCM sinks below its start height before take-off (or in the whole window
-    without one): 0 for a jump that only rises."""
-    k = takeoff_index(traj)
-    z = traj.bcm_pos[: len(traj.time) if k is None else k + 1, 2]
+def countermovement(traj: Trajectory, end: int | None = None) -> float:
+    """How far (m) the BCM sinks below its start height up to `end` (default: take-off, or the whole
+    trajectory if it never takes off): 0 for a jump that only rises."""
+    z = traj.bcm_pos[:takeoff_index(traj) if end is None else end, 2]  # as off_sagittal_excursion_deg
     return float(z[0] - z.min())
 
 
@@ -190,7 +189,7 @@ def metrics(traj: Trajectory, standing_bcm_height_m: float | None = None) -> Jum
         flight_height_m=float(flight),
         apex_bcm_height_m=apex_height(traj),
         start_bcm_height_m=float(z[0]),
-        countermovement_m=countermovement(traj),
+        countermovement_m=countermovement(traj, end),
         standing_bcm_height_m=float(standing_bcm_height_m),
         takeoff_vertical_velocity_mps=vz,
         peak_vertical_grf_bw=float(fz[peak] / traj.body_weight_n),
