@@ -22,6 +22,9 @@ TABLE_1 = {  # the paper's Table 1: F_max, pennation, L_opt, L_slack
     "GASTR": (2044.4, 17.0, 0.0450, 0.4080), "SOLEU": (5880.7, 25.0, 0.0300, 0.2680),
     "OPFLE": (3137.1, 12.0, 0.0310, 0.3100),
 }
+# where the model departs from Table 1, and why (muscles.toml): gait2392's soleus_r fibre and tendon
+# (optimal_fiber_length 0.05, tendon_slack_length 0.25), Table 1's 3 cm fibres spanning too little
+MODEL_TABLE = TABLE_1 | {"SOLEU": (5880.7, 25.0, 0.0500, 0.2500)}
 REFERENCE = Path(__file__).parent / "data" / "gait2392_moment_arms.json"
 
 
@@ -32,7 +35,7 @@ def test_description_contract():
     assert info["total_mass_kg"] == pytest.approx(75.1646, abs=1e-3)  # gait2392
     assert len(info["muscles"]) == 26
     for m in info["muscles"]:
-        f, pen, lopt, lslack = TABLE_1[m["group"]]
+        f, pen, lopt, lslack = MODEL_TABLE[m["group"]]
         assert (m["max_isometric_force_n"], m["pennation_deg"], m["optimal_fiber_length_m"],
                 m["tendon_slack_length_m"]) == (f, pen, lopt, lslack)
         assert m["side"] in ("left", "right")
@@ -96,8 +99,8 @@ def test_left_and_right_paths_mirror(model):
 
 def test_fibres_work_between_half_and_one_and_a_half_optimal_lengths(model, squat):
     """From the typical squat to the take-off posture, every CE at muscle-tendon equilibrium stays
-    within about 0.5..1.5 L_opt (0.45..1.5; the soleus, whose excursion is wider than its parabola,
-    reaches its lower bound 0.46 L_opt near take-off)."""
+    within 0.5..1.5 L_opt (measured: 0.51..1.48; with Table 1's 3 cm fibres the soleus ran into its
+    0.46 L_opt lower bound near take-off, muscles.toml)."""
     from jumpsim.muscles import MuscleTable, equilibrium_fiber_lengths
     table = MuscleTable.of(model)
     data = mujoco.MjData(model)
@@ -115,4 +118,4 @@ def test_fibres_work_between_half_and_one_and_a_half_optimal_lengths(model, squa
             x = equilibrium_fiber_lengths(table, l_mtu, np.full(26, a)) / table.l_opt
             lows, highs = np.minimum(lows, x), np.maximum(highs, x)
     for i, g in enumerate(GROUPS):
-        assert 0.45 <= lows[13 + i] and highs[13 + i] <= 1.5, f"{g}: {lows[13 + i]:.2f}..{highs[13 + i]:.2f}"
+        assert 0.5 <= lows[13 + i] and highs[13 + i] <= 1.5, f"{g}: {lows[13 + i]:.2f}..{highs[13 + i]:.2f}"

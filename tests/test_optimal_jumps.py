@@ -8,6 +8,7 @@ import pytest
 
 from jumpsim.metrics import countermovement, metrics, muscle_moments, range_excess_deg, segment_power, takeoff_index
 from jumpsim.model import GROUPS
+from jumpsim.optimize.objectives import FORM_LIMITS
 from jumpsim.optimize.run import shipped_max_squats
 from jumpsim.optimize.space import BIARTICULAR
 from jumpsim.pattern import Pattern
@@ -77,13 +78,14 @@ def test_shipped_jumps_keep_the_joints_in_their_ranges(maximal_jumps, submaximal
 
 
 def test_jumps_from_a_squat_only_rise(maximal_jumps, submaximal_jumps):
-    """Squat jumps: from every squat up to 120% and in the sub-maximal jumps the BCM sinks less than
-    2 mm before it rises. From the nearly erect 130% squat the optimum is allowed its small
-    countermovement (README), which the start squat does not forbid."""
-    trajectories = {f"max {p}%": j[2] for p, j in maximal_jumps.items() if p <= 120}
+    """Squat jumps: from every squat and in the sub-maximal jumps the BCM sinks at most the
+    objectives' 2 mm before it rises (0.1 mm more allowed: the limit is a penalty). Without that
+    limit the optimum from the nearly erect 130% squat first sinks 14.5 mm (README)."""
+    trajectories = {f"max {p}%": j[2] for p, j in maximal_jumps.items()}
     trajectories.update({f"{h}% height": j[2] for h, j in submaximal_jumps.items()})
     dips = {name: countermovement(traj) for name, traj in trajectories.items()}
-    assert max(dips.values()) < 0.002, {name: round(d * 1e3, 1) for name, d in dips.items()}
+    limit = FORM_LIMITS["countermovement_mm"] / 1000.0
+    assert max(dips.values()) <= limit + 1e-4, {name: round(d * 1e3, 2) for name, d in dips.items()}
 
 
 def test_typical_maximal_jump_is_in_the_literature_ranges(typical_jump):
@@ -109,8 +111,10 @@ def test_rectus_femoris_force_rises_among_the_last(typical_jump):
 def test_hip_extension_finishes_before_take_off(typical_jump, model):
     """The muscles' net hip moment stops extending before take-off and then brakes the hip (rectus
     femoris): the hip's extension work is done while the feet still push (paper: the hip fully
-    extended ~20 ms before take-off; here the body is straight only at take-off, where the hip reads
-    7 deg because gait2392's hip zero is 8.5 deg past a straight trunk and thigh, see README)."""
+    extended ~20 ms before take-off; here the body is straight only at take-off, where a straight
+    body reads 7-8 deg because gait2392's hip zero is 8.5 deg past a straight trunk and thigh, see
+    README). The maximal-jump objective asks for both (MAXIMAL_FORM_LIMITS, 1 cm of apex per ms or
+    degree): its apex alone pushes the hip until take-off. Computed here over the whole push-off."""
     traj, m = typical_jump
     k = takeoff_index(traj)
     hip = model.jnt_dofadr[model.joint("hip_flexion_r").id]
@@ -201,11 +205,12 @@ def test_submaximal_jumps_keep_the_relative_timing(height, submaximal_jumps, typ
     assert np.abs(shift - shift.mean()).max() < 0.010, dict(zip(main, shift))
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError,
-                   reason="least effort cuts both classes alike; people cut the biarticular most (README)")
-@pytest.mark.parametrize("height", SUBMAXIMAL)
+@pytest.mark.parametrize("height", [50, pytest.param(75, marks=pytest.mark.xfail(
+    strict=True, raises=AssertionError, reason="at 75% least effort cuts the biarticular muscles only "
+    "slightly more than the monoarticular ones (README)"))])
 def test_submaximal_jumps_reduce_the_biarticular_muscles_most(height, submaximal_jumps):
     """van Zandwijk et al. 2000: in sub-maximal jumps the biarticular muscles' EMG amplitude is
-    reduced, the monoarticular muscles' much less."""
+    reduced, the monoarticular muscles' much less. (With Table 1's soleus, which least effort
+    shunned, both classes were cut alike at both heights: README.)"""
     gains = submaximal_jumps[height][1]["gains"]
     assert gains["biarticular"] < gains["monoarticular"] - 0.05

@@ -12,10 +12,11 @@ from jumpsim.optimize import (CheckpointError, MaxHeight, TargetHeight, minimize
 from jumpsim.optimize import objectives as objectives_module
 from jumpsim.optimize.bremermann import quartic_coefficients, stationary_points
 from jumpsim.optimize.checkpoint import Checkpointer, checkpoint_path
-from jumpsim.optimize.objectives import (POSTURE_APEX_M_PER_DEG, POSTURE_LIMITS_DEG, POSTURE_MISS_M_PER_DEG,
-                                         PENALTY_PER_M, TOLERANCE_M, UNSTABLE_SCORE_MAX)
+from jumpsim.optimize.objectives import (FORM_APEX_M_PER_UNIT, FORM_LIMITS, FORM_MISS_M_PER_UNIT, HIP_LEAD_S,
+                                         MAXIMAL_FORM_LIMITS, PENALTY_PER_M, TOLERANCE_M, UNSTABLE_SCORE_MAX,
+                                         form_excess)
 from jumpsim.metrics import (EXTENSION_ONSET_DPS, OFF_SAGITTAL_DOFS, countermovement, flight_rotation_deg,
-                             joint_extension)
+                             hip_push_lead_s, joint_extension, muscle_moments)
 from jumpsim.model import build
 from jumpsim.muscles import MuscleTable
 from jumpsim.pattern import Pattern
@@ -134,11 +135,12 @@ def test_optimizers_improve_the_apex_height(optimizer):
     start_score = res.history[0]["best_score"]  # the starting pattern, evaluated first
     assert res.history[0]["evaluations"] == 1
     assert res.score < start_score
-    # the score is -apex plus 1 cm per degree beyond the posture limits (leg twist, flight rotation)
-    m = res.metrics
-    excess = sum(max(m[f"{k}_excursion_deg" if k == "off_sagittal" else f"{k}_deg"] - limit, 0.0)
-                 for k, limit in POSTURE_LIMITS_DEG.items())
-    assert m["apex_bcm_height_m"] == pytest.approx(-res.score + POSTURE_APEX_M_PER_DEG * excess, abs=1e-12)
+    # the score is -apex plus 1 cm per unit beyond the form limits, measured on a re-simulation
+    from jumpsim.pose import start_state
+    from jumpsim.simulate import simulate
+    model = build()
+    _, excess = form_excess(simulate(res.pattern, start_state(100.0), SHORT, model=model), model, MAXIMAL_FORM_LIMITS)
+    assert res.metrics["apex_bcm_height_m"] == pytest.approx(-res.score + FORM_APEX_M_PER_UNIT * excess, abs=1e-12)
     assert res.evaluations <= 40
     assert res.provenance == {"objective": "max_height", "squat_percent": 100.0, "height_percent": 100.0,
                               "optimizer": optimizer, "seed": 0, "evaluations": res.evaluations,
@@ -208,13 +210,15 @@ def test_unstable_simulations_score_badly_but_finitely(start, monkeypatch):
 class FakeJump:
     """A synthetic trajectory: the feet leave the ground at sample k with vertical BCM velocity v."""
 
-    def __init__(self, v, k=150, n=200, dt=0.001, activation=0.5, top=0.9, twist_deg=0.0, spin=0.0):
+    def __init__(self, v, k=150, n=200, dt=0.001, activation=0.5, top=0.9, twist_deg=0.0, spin=0.0, dip=0.0):
         self.time, self.timestep, self.gravity, self.body_weight_n = np.arange(n) * dt, dt, 9.81, 700.0
         self.grf = np.zeros((n, 2, 3))
         self.grf[:k if k is not None else n, :, 2] = 400.0
         self.bcm_vel = np.zeros((n, 3))
         self.bcm_pos = np.zeros((n, 3))
         self.bcm_pos[:, 2] = np.linspace(0.7, top, n)
+        if dip:
+            self.bcm_pos[1:k, 2] = 0.7 - dip  # it sinks by `dip` (m) at once and rises at take-off
         if k is not None:
             self.bcm_vel[k, 2] = v
         self.activation = np.full((n, 26), activation)
@@ -223,6 +227,7 @@ class FakeJump:
         self.qpos[:, self.twist_adr()] = np.radians(twist_deg) * np.clip(np.linspace(0.0, 2.0, n), 0.0, 1.0)[:, None]
         self.qvel = np.zeros((n, build().nv))
         self.qvel[:, 4] = spin  # the whole body turning rigidly about the lateral axis (rad/s)
+        self.muscle_force = np.zeros((n, 26))  # slack muscles: no hip moment
 
     @staticmethod
     def twist_adr():
@@ -259,8 +264,8 @@ def test_target_height_penalty_dominates_effort(start):
 
 def test_effort_weights_squared_activation_by_force_or_by_muscle_volume(start):
     """One muscle group fully active, the rest off: its share of the effort is its share of the weights,
-    F_max (force) or F_max x L_opt (volume; Table 1: the soleus's 3 cm fibres make its volume share
-    smaller than its force share, the vasti's 9 cm ones larger)."""
+    F_max (force) or F_max x L_opt (volume; the soleus's 5 cm fibres, shorter than the force-weighted
+    mean of 7 cm, make its volume share smaller than its force share, the vasti's 9 cm ones larger)."""
     model = build()
     table = MuscleTable.of(model)
     flight = 2.5 ** 2 / (2 * 9.81)
@@ -312,26 +317,63 @@ def test_joint_extension_timing_of_known_velocity_ramps():
     assert peak["hip"] == pytest.approx(990.0) and peak["ankle"] == pytest.approx(490.0)
 
 
-@pytest.mark.parametrize("measure", ["off_sagittal", "flight_rotation"])
-def test_posture_beyond_its_limit_is_penalised(start, measure):
-    limit = POSTURE_LIMITS_DEG[measure]
+@pytest.mark.parametrize("measure", ["off_sagittal_deg", "flight_rotation_deg", "countermovement_mm"])
+def test_form_beyond_its_limit_is_penalised(start, measure):
+    limit = FORM_LIMITS[measure]
     spin_per_deg = np.radians(1.0) / (2 * 2.5 / 9.81)  # rad/s that turn the body 1 deg in the flight
 
-    def jump(v, deg):
-        return FakeJump(v, twist_deg=deg) if measure == "off_sagittal" else FakeJump(v, spin=deg * spin_per_deg)
+    def jump(v, units):
+        if measure == "off_sagittal_deg":
+            return FakeJump(v, twist_deg=units)
+        if measure == "flight_rotation_deg":
+            return FakeJump(v, spin=units * spin_per_deg)
+        return FakeJump(v, dip=units / 1000.0)
 
     obj = MaxHeight(start, duration=0.2)
     straight = obj.score_trajectory(jump(2.5, 0))
     assert obj.score_trajectory(jump(2.5, limit - 1)).score == pytest.approx(straight.score)  # within: free
     bad = obj.score_trajectory(jump(2.5, limit + 5))
-    assert bad.posture_deg[measure] == pytest.approx(limit + 5)
-    assert bad.score == pytest.approx(straight.score + 5 * POSTURE_APEX_M_PER_DEG)
+    assert bad.form[measure] == pytest.approx(limit + 5)
+    assert bad.score == pytest.approx(straight.score + 5 * FORM_APEX_M_PER_UNIT)
     assert obj.score_trajectory(jump(2.5, 400)).score < UNSTABLE_SCORE_MAX  # capped, finite
     on = TargetHeight(start, flight_height_m=2.5 ** 2 / (2 * 9.81), duration=0.2)
     assert on.feasible(on.score_trajectory(jump(2.5, limit - 1)).score)
-    e = on.score_trajectory(jump(2.5, limit + 5))  # 5 degrees count as 5 mm of miss
+    e = on.score_trajectory(jump(2.5, limit + 5))  # 5 units count as 5 mm of miss
     assert not on.feasible(e.score)
-    assert e.score == pytest.approx(0.2 + PENALTY_PER_M * (5 * POSTURE_MISS_M_PER_DEG - TOLERANCE_M) + e.effort)
+    assert e.score == pytest.approx(0.2 + PENALTY_PER_M * (5 * FORM_MISS_M_PER_UNIT - TOLERANCE_M) + e.effort)
+
+
+def test_a_maximal_jump_that_pushes_the_hip_until_take_off_is_penalised(start):
+    """The gluteus maximus (a hip extensor) pulls until `late` s before take-off: each ms of extending
+    hip moment within 5 ms of take-off costs 1 cm of apex, and so does each degree of hip flexion at
+    take-off beyond 8.5 (the maximal jump only); a sub-maximal jump is free of both."""
+    model = build()
+    hip = model.jnt_qposadr[model.joint("hip_flexion_r").id]
+    right_gmax = 13 + 0
+
+    def jump(late_s, hip_deg=0.0, k=150, dt=0.001):
+        j = FakeJump(2.5, k=k, dt=dt)
+        j.muscle_force[:k - int(round(late_s / dt)) + 1, right_gmax] = 1000.0
+        j.qpos[:, hip] = np.radians(hip_deg)
+        return j
+
+    assert muscle_moments(jump(0.0), model, [150])[0, model.jnt_dofadr[model.joint("hip_flexion_r").id]] < 0
+    assert hip_push_lead_s(jump(0.002), model, HIP_LEAD_S) == pytest.approx(0.002)
+    assert hip_push_lead_s(jump(0.020), model, HIP_LEAD_S) == HIP_LEAD_S  # not looked for before the window
+    assert hip_push_lead_s(FakeJump(2.5, k=None), model, HIP_LEAD_S) is None
+    obj = MaxHeight(start, duration=0.2)
+    early = obj.score_trajectory(jump(0.006))
+    assert early.form["hip_extending_late_ms"] == 0.0
+    late = obj.score_trajectory(jump(0.002))
+    assert late.form["hip_extending_late_ms"] == pytest.approx(3.0)
+    assert late.score == pytest.approx(early.score + 3 * FORM_APEX_M_PER_UNIT)
+    assert obj.score_trajectory(jump(0.006, hip_deg=8.0)).score == pytest.approx(early.score)
+    flexed = obj.score_trajectory(jump(0.006, hip_deg=12.5))
+    assert flexed.form["hip_at_takeoff_deg"] == pytest.approx(12.5)
+    assert flexed.score == pytest.approx(early.score + (12.5 - MAXIMAL_FORM_LIMITS["hip_at_takeoff_deg"])
+                                         * FORM_APEX_M_PER_UNIT)
+    on = TargetHeight(start, flight_height_m=2.5 ** 2 / (2 * 9.81), duration=0.2)
+    assert on.feasible(on.score_trajectory(jump(0.0, hip_deg=20.0)).score)
 
 
 def test_max_height_scores_are_finite_and_ordered(start):

@@ -204,17 +204,37 @@ def metrics(traj: Trajectory, standing_bcm_height_m: float | None = None) -> Jum
     )
 
 
-def muscle_moments(traj: Trajectory, model: mujoco.MjModel) -> np.ndarray:
-    """Generalized force (N m) of all 26 muscles together on every DOF, per step (n, nv): tendon
-    force times moment arm (-dL/dq of the muscle paths)."""
+def muscle_moments(traj: Trajectory, model: mujoco.MjModel, steps=None) -> np.ndarray:
+    """Generalized force (N m) of all 26 muscles together on every DOF, per step (n, nv; or at the
+    step indices `steps` only): tendon force times moment arm (-dL/dq of the muscle paths)."""
     data = mujoco.MjData(model)
-    out = np.zeros((len(traj.time), model.nv))
-    for k in range(len(traj.time)):
+    steps = range(len(traj.time)) if steps is None else steps
+    out = np.zeros((len(steps), model.nv))
+    for row, k in enumerate(steps):
         data.qpos[:] = traj.qpos[k]
         data.qvel[:] = traj.qvel[k]
         _, arms = geometry(model, data)
-        out[k] = traj.muscle_force[k] @ arms
+        out[row] = traj.muscle_force[k] @ arms
     return out
+
+
+def hip_push_lead_s(traj: Trajectory, model: mujoco.MjModel, window_s: float) -> float | None:
+    """How long before take-off (s) the muscles' net hip moment (right leg; the legs are alike) last
+    extended the hip, looked for in the last `window_s` up to take-off: `window_s` if it did not
+    extend there, None if the jump never takes off."""
+    k = takeoff_index(traj)
+    if k is None:
+        return None
+    steps = np.nonzero(traj.time[:k + 1] >= traj.time[k] - window_s)[0]
+    moment = muscle_moments(traj, model, steps)[:, model.jnt_dofadr[model.joint("hip_flexion_r").id]]
+    extending = steps[moment < 0]  # hip flexion is positive
+    return float(traj.time[k] - traj.time[extending[-1]]) if len(extending) else window_s
+
+
+def hip_flexion_at_takeoff_deg(traj: Trajectory, model: mujoco.MjModel) -> float | None:
+    """Right hip flexion (deg) at take-off, None if the jump never takes off."""
+    k = takeoff_index(traj)
+    return None if k is None else math.degrees(traj.qpos[k, model.jnt_qposadr[model.joint("hip_flexion_r").id]])
 
 
 def segment_energy(traj: Trajectory, model: mujoco.MjModel) -> dict[str, np.ndarray]:

@@ -6,15 +6,22 @@ MuJoCo's native threads through `simulate_many`). All scores are minimised and a
     scores = obj(X)                                 # X: (m, 39) pattern vectors -> (m,) scores
     TargetHeight(start, 0.3, space=MotorProgram(maximal))  # X: (m, 2) amplitude gains (space.py)
 
-Both ask for a jump a person would make, with two posture constraints, each penalised per degree
-beyond its limit (POSTURE_LIMITS_DEG):
+Both ask for a jump a person would make, with limits on its form (FORM_LIMITS), each unit (deg,
+mm, ms) beyond a limit penalised as 1 cm of apex or 1 mm of height miss:
   - the legs stay in their plane: off-sagittal excursion (metrics.off_sagittal_excursion_deg: hip
     adduction, hip rotation, subtalar angle from the start squat) at most 10 deg; the body's
     stabilizer (body.toml) already holds them, this keeps the search away from jumps that fight it;
   - it lands upright: whole-body rotation over the flight (metrics.flight_rotation_deg) at most
     10 deg. The apex alone rewards taking off with the trunk still swinging back (measured: 24 deg of
     flight rotation, for 0.8 cm more flight than the upright jump's); a jumper who did so would
-    land on their back.
+    land on their back;
+  - it is a squat jump: the BCM sinks at most 2 mm before it rises (metrics.countermovement); a dip
+    makes it a countermovement jump, a different task (REFERENCE.md section 6).
+The maximal jump also finishes its hip extension before take-off, as the paper's does (MAXIMAL_FORM_LIMITS):
+  - the muscles' net hip moment stops extending at least 5 ms before take-off
+    (metrics.hip_push_lead_s), so the hip's work is done while the feet still push;
+  - it takes off with the hip no more flexed than a straight body: 8.5 deg, where gait2392's hip
+    zero puts the HAT's centre of mass behind the thigh's line (README).
 
 Robustness: if a simulation goes unstable (`SimulationError`), the batch is simulated again without
 the unstable patterns (simulations are independent and bit-identical in any batch), and the
@@ -27,7 +34,8 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from jumpsim.metrics import apex_height, flight_rotation_deg, off_sagittal_excursion_deg, takeoff_index
+from jumpsim.metrics import (apex_height, countermovement, flight_rotation_deg, hip_flexion_at_takeoff_deg,
+                             hip_push_lead_s, off_sagittal_excursion_deg, takeoff_index)
 from jumpsim.model import build
 from jumpsim.muscles import MuscleTable
 from jumpsim.optimize.space import FULL, FullSpace, MotorProgram
@@ -40,10 +48,12 @@ UNSTABLE_SCORE_MAX = 1.0
 TOLERANCE_M = 0.001          # |flight height - H| allowed
 PENALTY_PER_M = 1000.0       # 1 per mm of violation beyond the tolerance
 NO_TAKEOFF_REFERENCE_M = 3.0  # a BCM height no jump on the ground reaches (orders non-take-offs)
-POSTURE_LIMITS_DEG = {"off_sagittal": 10.0, "flight_rotation": 10.0}
-POSTURE_APEX_M_PER_DEG = 0.01    # beyond a limit, per degree: 1 cm of apex (maximal jump)
-POSTURE_MISS_M_PER_DEG = 0.001   # or 1 mm of height miss (target height)
-POSTURE_PENALTY_CAP_DEG = 100.0  # keeps every penalised score better than an unstable one
+FORM_LIMITS = {"off_sagittal_deg": 10.0, "flight_rotation_deg": 10.0, "countermovement_mm": 2.0}
+HIP_LEAD_S = 0.005  # the net hip moment stops extending at least this long before take-off
+MAXIMAL_FORM_LIMITS = FORM_LIMITS | {"hip_extending_late_ms": 0.0, "hip_at_takeoff_deg": 8.5}
+FORM_APEX_M_PER_UNIT = 0.01    # beyond a limit, per unit (deg, mm, ms): 1 cm of apex (maximal jump)
+FORM_MISS_M_PER_UNIT = 0.001   # or 1 mm of height miss (target height)
+FORM_PENALTY_CAP = 100.0       # units: keeps every penalised score better than an unstable one
 EFFORT_WEIGHTS = {"force": lambda table: table.f_max, "volume": lambda table: table.f_max * table.l_opt}
 DEFAULT_EFFORT = "force"
 
@@ -86,14 +96,33 @@ class Evaluation:
     apex_m: float
     flight_height_m: float
     effort: float | None = None
-    posture_deg: dict | None = None  # the posture measures (deg), keys of POSTURE_LIMITS_DEG
+    form: dict | None = None  # the measures of its form, keys of FORM_LIMITS or MAXIMAL_FORM_LIMITS
 
 
-def posture_excess_deg(traj: Trajectory) -> tuple[dict, float]:
-    """The posture measures (deg) and their summed excess over POSTURE_LIMITS_DEG, capped."""
-    measured = {"off_sagittal": off_sagittal_excursion_deg(traj), "flight_rotation": flight_rotation_deg(traj)}
-    excess = sum(max(measured[k] - limit, 0.0) for k, limit in POSTURE_LIMITS_DEG.items())
-    return measured, min(excess, POSTURE_PENALTY_CAP_DEG)
+def _hip_extending_late_ms(traj: Trajectory, model: mujoco.MjModel) -> float:
+    lead = hip_push_lead_s(traj, model, HIP_LEAD_S)
+    return 0.0 if lead is None else 1000.0 * (HIP_LEAD_S - lead)  # None: never took off, scored by its height
+
+
+def _hip_at_takeoff_deg(traj: Trajectory, model: mujoco.MjModel) -> float:
+    angle = hip_flexion_at_takeoff_deg(traj, model)
+    return 0.0 if angle is None else angle
+
+
+FORM_MEASURES = {
+    "off_sagittal_deg": lambda traj, model: off_sagittal_excursion_deg(traj),
+    "flight_rotation_deg": lambda traj, model: flight_rotation_deg(traj),
+    "countermovement_mm": lambda traj, model: 1000.0 * countermovement(traj),
+    "hip_extending_late_ms": _hip_extending_late_ms,
+    "hip_at_takeoff_deg": _hip_at_takeoff_deg,
+}
+
+
+def form_excess(traj: Trajectory, model: mujoco.MjModel, limits: dict) -> tuple[dict, float]:
+    """The form measures named in `limits` and their summed excess over those limits, capped."""
+    measured = {k: FORM_MEASURES[k](traj, model) for k in limits}
+    excess = sum(max(measured[k] - limit, 0.0) for k, limit in limits.items())
+    return measured, min(excess, FORM_PENALTY_CAP)
 
 
 def flight_height(traj: Trajectory) -> float:
@@ -143,7 +172,7 @@ class JumpObjective:
 
 class MaxHeight(JumpObjective):
     """Maximal jump: score = -apex height of the BCM (m), the paper's m g h + m hdot^2 / 2 as a height:
-    BCM height at take-off + v^2/2g, plus 1 cm per degree beyond the posture limits.
+    BCM height at take-off + v^2/2g, plus 1 cm per unit beyond the form limits (MAXIMAL_FORM_LIMITS).
     A pattern that never takes off scores -(the highest BCM height it reached on the ground), so
     failed jumps are finite and ordered by how high they got; an unstable simulation scores
     UNSTABLE_SCORE_MAX (+1), worse than any simulated pattern (apex > 0.5 m, penalty <= 1 m)."""
@@ -153,9 +182,9 @@ class MaxHeight(JumpObjective):
         if traj is None:
             return Evaluation(UNSTABLE_SCORE_MAX, False, False, float("nan"), 0.0)
         apex = apex_height(traj)
-        posture, excess = posture_excess_deg(traj)
-        return Evaluation(-apex + POSTURE_APEX_M_PER_DEG * excess, True, takeoff_index(traj) is not None,
-                          apex, flight_height(traj), posture_deg=posture)
+        form, excess = form_excess(traj, self.model, MAXIMAL_FORM_LIMITS)
+        return Evaluation(-apex + FORM_APEX_M_PER_UNIT * excess, True, takeoff_index(traj) is not None,
+                          apex, flight_height(traj), form=form)
 
     def describe(self, score):
         return f"apex {-score:.4f} m" if score < UNSTABLE_SCORE_MAX else "unstable"
@@ -179,8 +208,8 @@ class TargetHeight(JumpObjective):
     worse than every pattern that meets the constraint (their effort is <= duration), and violators are
     ordered by their violation (1 per mm; effort only breaks near-ties). A pattern that never takes
     off counts as flight height -(NO_TAKEOFF_REFERENCE_M - highest BCM reached): worse than any
-    take-off and ordered by how high it got. Each degree beyond the posture limits counts as 1 mm
-    more miss. Unstable simulations score worse than all of these.
+    take-off and ordered by how high it got. Each unit beyond the form limits (FORM_LIMITS) counts
+    as 1 mm more miss. Unstable simulations score worse than all of these.
     """
     name = "target_height"
 
@@ -191,7 +220,7 @@ class TargetHeight(JumpObjective):
         self.target = float(flight_height_m)
         weights = EFFORT_WEIGHTS[check_effort(effort)](MuscleTable.of(self.model))
         self.weights = weights / weights.sum()
-        # worse than any simulated miss: no take-off (< H + 3 m) plus the capped posture penalty (0.1 m)
+        # worse than any simulated miss: no take-off (< H + 3 m) plus the capped form penalty (0.1 m)
         self.unstable_score = self._penalised(0.0, self.target + NO_TAKEOFF_REFERENCE_M + 1.0)
 
     @classmethod
@@ -219,10 +248,9 @@ class TargetHeight(JumpObjective):
         else:
             flight = 0.0
             h_equivalent = -(NO_TAKEOFF_REFERENCE_M - float(traj.bcm_pos[:, 2].max()))
-        posture, excess = posture_excess_deg(traj)
-        miss = abs(h_equivalent - self.target) + POSTURE_MISS_M_PER_DEG * excess
-        return Evaluation(self._penalised(effort, miss), True, took_off, apex_height(traj), flight, effort,
-                          posture)
+        form, excess = form_excess(traj, self.model, FORM_LIMITS)
+        miss = abs(h_equivalent - self.target) + FORM_MISS_M_PER_UNIT * excess
+        return Evaluation(self._penalised(effort, miss), True, took_off, apex_height(traj), flight, effort, form)
 
     def feasible(self, score: float) -> bool:
         return score <= self.duration
