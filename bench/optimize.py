@@ -5,7 +5,7 @@
 
 Prints one JSON line per optimizer: the evaluations and wall seconds (optimizer time, after the start
 posture is solved) to reach 99% of the best known maximal apex height (the objective's score: the
-apex minus the posture penalty, which is 0 for jumps within the posture limits), the best score,
+apex minus the form penalty, which is 0 for jumps within the form limits), the best score,
 apex and flight height reached, and simulations per second. The best known apex is
 --reference-apex if given, else
 the best of the shipped patterns jumpsim/data/max_height_squat100.json (if there is one) and
@@ -100,7 +100,7 @@ def main(argv=None) -> int:
             "reference_apex_m": round(reference, 5), "reference": source,
             "evaluations_to_99pct": reached["evaluations"] if reached else None,
             "seconds_to_99pct": reached["elapsed_s"] if reached else None,
-            "best_score_m": round(-res.score, 5),  # apex minus the posture penalty (0 within the limits)
+            "best_score_m": round(-res.score, 5),  # apex minus the form penalty (0 within the limits)
             "best_apex_m": round(res.metrics["apex_bcm_height_m"], 5),
             "best_flight_height_m": round(res.metrics["flight_height_m"], 5),
             "took_off": res.metrics["took_off"], "evaluations": res.evaluations,
