@@ -17,7 +17,7 @@ from jumpsim.optimize.objectives import (FORM_APEX_M_PER_UNIT, FORM_LIMITS, FORM
                                          form_excess)
 from jumpsim.metrics import (EXTENSION_ONSET_DPS, OFF_SAGITTAL_DOFS, countermovement, flight_rotation_deg,
                              hip_push_lead_s, joint_extension, muscle_moments)
-from jumpsim.model import build
+from jumpsim.model import GROUPS, build
 from jumpsim.muscles import MuscleTable
 from jumpsim.pattern import Pattern
 
@@ -344,12 +344,12 @@ def test_form_beyond_its_limit_is_penalised(start, measure):
 
 
 def test_a_maximal_jump_that_pushes_the_hip_until_take_off_is_penalised(start):
-    """The gluteus maximus (a hip extensor) pulls until `late` s before take-off: each ms of extending
+    """The gluteus maximus (a hip extensor) pulls until `late_s` before take-off: each ms of extending
     hip moment within 5 ms of take-off costs 1 cm of apex, and so does each degree of hip flexion at
     take-off beyond 8.5 (the maximal jump only); a sub-maximal jump is free of both."""
     model = build()
-    hip = model.jnt_qposadr[model.joint("hip_flexion_r").id]
-    right_gmax = 13 + 0
+    hip, hip_dof = model.jnt_qposadr[model.joint("hip_flexion_r").id], model.jnt_dofadr[model.joint("hip_flexion_r").id]
+    right_gmax = len(GROUPS) + GROUPS.index("GMAXI")  # muscles: left then right
 
     def jump(late_s, hip_deg=0.0, k=150, dt=0.001):
         j = FakeJump(2.5, k=k, dt=dt)
@@ -357,7 +357,7 @@ def test_a_maximal_jump_that_pushes_the_hip_until_take_off_is_penalised(start):
         j.qpos[:, hip] = np.radians(hip_deg)
         return j
 
-    assert muscle_moments(jump(0.0), model, [150])[0, model.jnt_dofadr[model.joint("hip_flexion_r").id]] < 0
+    assert muscle_moments(jump(0.0), model, [150])[0, hip_dof] < 0  # it extends the hip
     assert hip_push_lead_s(jump(0.002), model, HIP_LEAD_S) == pytest.approx(0.002)
     assert hip_push_lead_s(jump(0.020), model, HIP_LEAD_S) == HIP_LEAD_S  # not looked for before the window
     assert hip_push_lead_s(FakeJump(2.5, k=None), model, HIP_LEAD_S) is None
