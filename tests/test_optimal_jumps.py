@@ -78,14 +78,14 @@ def test_shipped_jumps_keep_the_joints_in_their_ranges(maximal_jumps, submaximal
 
 
 def test_jumps_from_a_squat_only_rise(maximal_jumps, submaximal_jumps):
-    """Squat jumps: from every squat and in the sub-maximal jumps the BCM sinks at most the
-    objectives' 2 mm before it rises (0.1 mm more allowed: the limit is a penalty). Without that
-    limit the optimum from the nearly erect 130% squat first sinks 14.5 mm (README)."""
+    """Squat jumps: from every squat and in the sub-maximal jumps the BCM sinks less than the
+    objectives' 2 mm before it rises. Without that limit the optimum from the nearly erect 130%
+    squat first sinks 14.5 mm (README)."""
     trajectories = {f"max {p}%": j[2] for p, j in maximal_jumps.items()}
     trajectories.update({f"{h}% height": j[2] for h, j in submaximal_jumps.items()})
     dips = {name: countermovement(traj) for name, traj in trajectories.items()}
     limit = FORM_LIMITS["countermovement_mm"] / 1000.0
-    assert max(dips.values()) <= limit + 1e-4, {name: round(d * 1e3, 2) for name, d in dips.items()}
+    assert max(dips.values()) < limit, {name: round(d * 1e3, 2) for name, d in dips.items()}
 
 
 def test_typical_maximal_jump_is_in_the_literature_ranges(typical_jump):
