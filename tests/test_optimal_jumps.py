@@ -6,7 +6,7 @@ from importlib import resources
 import numpy as np
 import pytest
 
-from jumpsim.metrics import countermovement, metrics, muscle_moments, range_excess_deg, segment_power, takeoff_index
+from jumpsim.metrics import countermovement, metrics, range_excess_deg, segment_power, takeoff_index
 from jumpsim.model import GROUPS
 from jumpsim.optimize.objectives import FORM_LIMITS
 from jumpsim.optimize.run import shipped_max_squats
@@ -118,7 +118,7 @@ def test_hip_extension_finishes_before_take_off(typical_jump, model):
     traj, m = typical_jump
     k = takeoff_index(traj)
     hip = model.jnt_dofadr[model.joint("hip_flexion_r").id]
-    moment = muscle_moments(traj, model)[:k + 1, hip]   # hip flexion positive
+    moment = traj.muscle_moment[:k + 1, hip]   # hip flexion positive
     power = moment * traj.qvel[:k + 1, hip]
     last_extending = np.nonzero(moment < 0)[0][-1]
     assert traj.time[k] - traj.time[last_extending] >= 0.005
@@ -156,7 +156,9 @@ def test_the_trunk_is_the_main_power_generator_until_shortly_before_take_off(typ
 def test_submaximal_jump_reaches_its_target_height(height, submaximal_jumps, typical_jump):
     _, prov, _, m = submaximal_jumps[height]
     assert prov["objective"] == "target_height" and prov["height_percent"] == height and prov["effort"] == "force"
-    assert prov["target_flight_height_m"] == pytest.approx(height / 100 * typical_jump[1].flight_height_m, abs=1e-9)
+    # the shipped target is that share of the shipped maximal jump's flight; re-simulated on another
+    # CPU the flight differs in the last digits (6e-9 m measured), so 1 um, far inside the 1 mm tolerance
+    assert prov["target_flight_height_m"] == pytest.approx(height / 100 * typical_jump[1].flight_height_m, abs=1e-6)
     assert m.flight_height_m == pytest.approx(prov["target_flight_height_m"], abs=0.001)  # within 1 mm
 
 

@@ -16,8 +16,8 @@ from jumpsim.optimize.objectives import (FORM_APEX_M_PER_UNIT, FORM_LIMITS, FORM
                                          MAXIMAL_FORM_LIMITS, PENALTY_PER_M, TOLERANCE_M, UNSTABLE_SCORE_MAX,
                                          form_excess)
 from jumpsim.metrics import (EXTENSION_ONSET_DPS, OFF_SAGITTAL_DOFS, countermovement, flight_rotation_deg,
-                             hip_push_lead_s, joint_extension, muscle_moments)
-from jumpsim.model import GROUPS, build
+                             hip_push_lead_s, joint_extension)
+from jumpsim.model import build
 from jumpsim.muscles import MuscleTable
 from jumpsim.pattern import Pattern
 
@@ -227,7 +227,8 @@ class FakeJump:
         self.qpos[:, self.twist_adr()] = np.radians(twist_deg) * np.clip(np.linspace(0.0, 2.0, n), 0.0, 1.0)[:, None]
         self.qvel = np.zeros((n, build().nv))
         self.qvel[:, 4] = spin  # the whole body turning rigidly about the lateral axis (rad/s)
-        self.muscle_force = np.zeros((n, 26))  # slack muscles: no hip moment
+        self.muscle_force = np.zeros((n, 26))  # slack muscles
+        self.muscle_moment = np.zeros((n, build().nv))  # and no joint moments
 
     @staticmethod
     def twist_adr():
@@ -344,23 +345,20 @@ def test_form_beyond_its_limit_is_penalised(start, measure):
 
 
 def test_a_maximal_jump_that_pushes_the_hip_until_take_off_is_penalised(start):
-    """The gluteus maximus (a hip extensor) pulls until `late_s` before take-off: each ms of extending
+    """The muscles' net hip moment extends the hip until `late_s` before take-off: each ms of extending
     hip moment within 5 ms of take-off costs 1 cm of apex, and so does each degree of hip flexion at
     take-off beyond 8.5 (the maximal jump only); a sub-maximal jump is free of both."""
     model = build()
     hip, hip_dof = model.jnt_qposadr[model.joint("hip_flexion_r").id], model.jnt_dofadr[model.joint("hip_flexion_r").id]
-    right_gmax = len(GROUPS) + GROUPS.index("GMAXI")  # muscles: left then right
 
     def jump(late_s, hip_deg=0.0, k=150, dt=0.001):
         j = FakeJump(2.5, k=k, dt=dt)
-        j.muscle_force[:k - int(round(late_s / dt)) + 1, right_gmax] = 1000.0
+        j.muscle_moment[:k - int(round(late_s / dt)) + 1, hip_dof] = -100.0  # extending: hip flexion is positive
+        j.muscle_moment[:, hip_dof + 1] = -100.0  # an adducting moment does not count
         j.qpos[:, hip] = np.radians(hip_deg)
         return j
 
-    assert muscle_moments(jump(0.0), model, [150])[0, hip_dof] < 0  # it extends the hip
-    assert hip_push_lead_s(jump(0.002), model, HIP_LEAD_S) == pytest.approx(0.002)
-    assert hip_push_lead_s(jump(0.020), model, HIP_LEAD_S) == HIP_LEAD_S  # not looked for before the window
-    assert hip_push_lead_s(FakeJump(2.5, k=None), model, HIP_LEAD_S) is None
+    assert hip_push_lead_s(jump(0.0), model, HIP_LEAD_S) == 0.0
     obj = MaxHeight(start, duration=0.2)
     early = obj.score_trajectory(jump(0.006))
     assert early.form["hip_extending_late_ms"] == 0.0

@@ -106,6 +106,28 @@ def test_trajectory_shapes(example, model):
     assert example.time[1] - example.time[0] == pytest.approx(model.opt.timestep)
 
 
+def test_the_muscles_joint_moments_are_their_forces_times_their_moment_arms(example, model):
+    """The plugin's muscle_moment output is sum_i F_i * (-dL_i/dq) at every step: checked against the
+    moment arms the muscle geometry gives at the same posture. Only leg DOFs get muscle moments, and
+    the push-off extends the hip and knee and plantar-flexes the ankle."""
+    import mujoco
+    from jumpsim.muscles import geometry
+    data = mujoco.MjData(model)
+    n = len(example.time)
+    assert example.muscle_moment.shape == (n, model.nv)
+    for k in (0, n // 8, n // 4, n // 3):
+        data.qpos[:] = example.qpos[k]
+        _, arms = geometry(model, data)
+        assert example.muscle_moment[k] == pytest.approx(example.muscle_force[k] @ arms, rel=1e-12, abs=1e-9)
+    root = model.jnt_dofadr[model.joint(0).id]
+    assert model.joint(0).type == mujoco.mjtJoint.mjJNT_FREE
+    assert not example.muscle_moment[:, root:root + 6].any()  # no muscle pulls on the free body as a whole
+    dof = lambda joint: model.jnt_dofadr[model.joint(joint).id]  # noqa: E731
+    push = example.muscle_moment[n // 8:n // 3]
+    assert push[:, dof("hip_flexion_r")].min() < -50 and push[:, dof("knee_angle_r")].max() > 50
+    assert push[:, dof("ankle_angle_r")].min() < -50  # plantar flexion is negative ankle_angle
+
+
 def test_bad_duration_is_refused(example_pattern, squat):
     with pytest.raises(ValueError, match="duration"):
         simulate(example_pattern, squat, duration=-1.0)

@@ -27,7 +27,7 @@ import mujoco
 import numpy as np
 
 from jumpsim.model import GROUPS, SIDES, build
-from jumpsim.muscles import MuscleTable, geometry
+from jumpsim.muscles import MuscleTable
 from jumpsim.simulate import Trajectory
 
 TAKEOFF_GRF_FRACTION = 0.01
@@ -204,20 +204,6 @@ def metrics(traj: Trajectory, standing_bcm_height_m: float | None = None) -> Jum
     )
 
 
-def muscle_moments(traj: Trajectory, model: mujoco.MjModel, steps=None) -> np.ndarray:
-    """Generalized force (N m) of all 26 muscles together on every DOF, per step (n, nv; or at the
-    step indices `steps` only): tendon force times moment arm (-dL/dq of the muscle paths)."""
-    data = mujoco.MjData(model)
-    steps = range(len(traj.time)) if steps is None else steps
-    out = np.zeros((len(steps), model.nv))
-    for row, k in enumerate(steps):
-        data.qpos[:] = traj.qpos[k]
-        data.qvel[:] = traj.qvel[k]
-        _, arms = geometry(model, data)
-        out[row] = traj.muscle_force[k] @ arms
-    return out
-
-
 def hip_push_lead_s(traj: Trajectory, model: mujoco.MjModel, window_s: float) -> float | None:
     """How long before take-off (s) the muscles' net hip moment (right leg; the legs are alike) last
     extended the hip, looked for in the last `window_s` up to take-off: `window_s` if it did not
@@ -226,7 +212,7 @@ def hip_push_lead_s(traj: Trajectory, model: mujoco.MjModel, window_s: float) ->
     if k is None:
         return None
     steps = np.nonzero(traj.time[:k + 1] >= traj.time[k] - window_s)[0]
-    moment = muscle_moments(traj, model, steps)[:, model.jnt_dofadr[model.joint("hip_flexion_r").id]]
+    moment = traj.muscle_moment[steps, model.jnt_dofadr[model.joint("hip_flexion_r").id]]
     extending = steps[moment < 0]  # hip flexion is positive
     return float(traj.time[k] - traj.time[extending[-1]]) if len(extending) else window_s
 

@@ -48,6 +48,7 @@ class Trajectory:
     activation: np.ndarray      # (n, 26)
     fiber_length: np.ndarray    # (n, 26) CE length, m
     muscle_force: np.ndarray    # (n, 26) tendon force, N
+    muscle_moment: np.ndarray   # (n, nv) all muscles' generalized force on each DOF (N m; N on translations)
     muscle_names: list[str] = field(default_factory=muscle_names)
     body_mass_kg: float = 0.0
     gravity: float = 9.80665
@@ -65,7 +66,8 @@ class Trajectory:
         return {"time": self.time, "qpos": self.qpos, "qvel": self.qvel, "bcm_pos": self.bcm_pos,
                 "bcm_vel": self.bcm_vel, "grf": self.grf, "cop": self.cop, "excitation": self.excitation,
                 "activation": self.activation, "fiber_length": self.fiber_length,
-                "muscle_force": self.muscle_force, "muscle_names": np.array(self.muscle_names)}
+                "muscle_force": self.muscle_force, "muscle_moment": self.muscle_moment,
+                "muscle_names": np.array(self.muscle_names)}
 
 
 def _state_slices(model: mujoco.MjModel) -> dict[str, slice]:
@@ -132,4 +134,5 @@ def _trajectory(model, init, state, sensor, control, times) -> Trajectory:
                       grf=grf_cop[:, :, :3].copy(), cop=grf_cop[:, :, 3:].copy(), excitation=control,
                       activation=act[:, 0::2], fiber_length=act[:, 1::2],
                       muscle_force=sensor[:, out + 12:out + 12 + model.nu].copy(),
+                      muscle_moment=sensor[:, out + 12 + model.nu:out + 12 + model.nu + model.nv].copy(),
                       body_mass_kg=float(sum(model.body_mass)), gravity=float(-model.opt.gravity[2]))

@@ -8,7 +8,8 @@
  *   actuator - act_dot of the 26 muscles (2 states each: activation q and CE length L_CE), and
  *              actuator_force = the muscle's tendon force (reported; the muscle's actuator has a
  *              zero-gear transmission, its moments are applied in the passive stage).
- *   sensor   - per foot ground reaction force and centre of pressure, then the 26 muscle forces.
+ *   sensor   - per foot ground reaction force and centre of pressure, the 26 muscle forces, then the
+ *              muscles' generalized force on every DOF (nv; the sum of their joint moments).
  * Plugin state: the tangential stretch (x, y) of each contact point's friction spring.
  * Scratch per mjData (plugin_data) holds only values recomputed in every forward pass.
  * The model data come from the builder: custom numerics "jumpsim_muscles", "jumpsim_paths", sites
@@ -65,6 +66,7 @@ typedef struct {
   double* l_mtu;
   double* dl_dq; /* nmus x JS_NLEG */
   double* force;
+  double* qfrc_muscle; /* nv: the muscles' part of qfrc_passive, for the sensor */
   double* con_fz;
   double* con_v; /* ncon x 2, tangential velocity */
   double* con_wrench; /* ncon x 6, force and moment about the body COM */
@@ -83,7 +85,7 @@ static void js_free(js_body* b) {
   if (!b) return;
   free(b->mus); free(b->group); free(b->side); free(b->offset); free(b->wrap); free(b->act_id); free(b->act_adr);
   free(b->term_start); free(b->nvar); free(b->var); free(b->expo); free(b->coef); free(b->con_site); free(b->con_body);
-  free(b->con_side); free(b->l_mtu); free(b->dl_dq); free(b->force); free(b->con_fz); free(b->con_v); free(b->con_wrench); free(b->con_first);
+  free(b->con_side); free(b->l_mtu); free(b->dl_dq); free(b->force); free(b->qfrc_muscle); free(b->con_fz); free(b->con_v); free(b->con_wrench); free(b->con_first);
   free(b);
 }
 
@@ -256,6 +258,7 @@ static js_body* js_create(const mjModel* m, int instance) {
   b->l_mtu = calloc(b->nmus, sizeof(double));
   b->dl_dq = calloc(b->nmus * JS_NLEG, sizeof(double));
   b->force = calloc(b->nmus, sizeof(double));
+  b->qfrc_muscle = calloc(m->nv, sizeof(double));
   b->con_fz = calloc(b->ncon, sizeof(double));
   b->con_v = calloc(2 * b->ncon, sizeof(double));
   b->con_wrench = calloc(6 * b->ncon, sizeof(double));
@@ -379,13 +382,17 @@ static void js_contact_forces(const mjModel* m, mjData* d, js_body* b, const dou
 static void js_passive(const mjModel* m, mjData* d, int instance) {
   js_body* b = (js_body*)d->plugin_data[instance];
   js_muscle_geometry(b, d);
+  memset(b->qfrc_muscle, 0, m->nv * sizeof(double));
   for (int i = 0; i < b->nmus; i++) {
     double l_ce = d->act[b->act_adr[i] + 1];
     double f = js_tendon_force(&b->mus[i], b->l_mtu[i], l_ce);
     b->force[i] = f;
     const double* dl = b->dl_dq + i * JS_NLEG;
     const int* da = b->leg_dadr[b->side[i]];
-    for (int j = 0; j < JS_NLEG; j++) d->qfrc_passive[da[j]] -= dl[j] * f; /* moment arm = -dL/dq */
+    for (int j = 0; j < JS_NLEG; j++) {
+      d->qfrc_passive[da[j]] -= dl[j] * f; /* moment arm = -dL/dq */
+      b->qfrc_muscle[da[j]] -= dl[j] * f;
+    }
   }
   js_passive_moments(b, d);
   js_contact_forces(m, d, b, d->plugin_state + m->plugin_stateadr[instance]);
@@ -442,6 +449,7 @@ static void js_compute(const mjModel* m, mjData* d, int instance, int capability
     double* out = d->sensordata + b->sensor_adr;
     memcpy(out, b->grf, sizeof(b->grf));
     memcpy(out + 12, b->force, b->nmus * sizeof(double));
+    memcpy(out + 12 + b->nmus, b->qfrc_muscle, m->nv * sizeof(double));
   }
 }
 
@@ -463,7 +471,9 @@ static void js_reset(const mjModel* m, mjtNum* plugin_state, void* plugin_data, 
 
 static int js_nstate(const mjModel* m, int instance) { return 2 * js_count_contacts(m, instance); }
 
-static int js_nsensordata(const mjModel* m, int instance, int sensor_id) { return 12 + js_nmuscles(m, instance); }
+static int js_nsensordata(const mjModel* m, int instance, int sensor_id) {
+  return 12 + js_nmuscles(m, instance) + m->nv;
+}
 
 mjPLUGIN_LIB_INIT(jumpsim) {
   mjpPlugin p;
