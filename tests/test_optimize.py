@@ -15,8 +15,8 @@ from jumpsim.optimize.checkpoint import Checkpointer, checkpoint_path
 from jumpsim.optimize.objectives import (FORM_APEX_M_PER_UNIT, FORM_LIMITS, FORM_MISS_M_PER_UNIT, HIP_LEAD_S,
                                          MAXIMAL_FORM_LIMITS, PENALTY_PER_M, TOLERANCE_M, UNSTABLE_SCORE_MAX,
                                          form_excess)
-from jumpsim.metrics import (EXTENSION_ONSET_DPS, OFF_SAGITTAL_DOFS, countermovement, flight_rotation_deg,
-                             hip_push_lead_s, joint_extension)
+from jumpsim.metrics import (EXTENSION_ONSET_DPS, OFF_SAGITTAL_DOFS, countermovement, flight_height,
+                             flight_rotation_deg, hip_push_lead_s, joint_extension, takeoff)
 from jumpsim.model import build
 from jumpsim.muscles import MuscleTable
 from jumpsim.pattern import Pattern
@@ -218,9 +218,9 @@ class FakeJump:
         self.bcm_pos = np.zeros((n, 3))
         self.bcm_pos[:, 2] = np.linspace(0.7, top, n)
         if dip:
-            self.bcm_pos[1:k, 2] = 0.7 - dip  # it sinks by `dip` (m) at once and rises at take-off
+            self.bcm_pos[1:k - 1, 2] = 0.7 - dip  # it sinks by `dip` (m) at once and rises to take off
         if k is not None:
-            self.bcm_vel[k, 2] = v
+            self.bcm_vel[max(k - 1, 0):k + 1, 2] = v  # at the samples around the take-off instant
         self.activation = np.full((n, 26), activation)
         self.qpos = np.zeros((n, build().nq))
         self.qpos[:, 3] = 1.0  # upright
@@ -290,6 +290,26 @@ def test_flight_rotation_of_a_rigidly_spinning_body_is_its_spin_times_the_flight
     assert got == pytest.approx(np.degrees(spin * 2 * v / 9.81), rel=1e-9)  # L / I = spin for a rigid body
     assert flight_rotation_deg(FakeJump(v, spin=-spin)) == pytest.approx(got)
     assert flight_rotation_deg(FakeJump(0, k=None, spin=spin)) == 0.0  # no flight, no rotation
+
+
+def test_take_off_is_the_instant_the_grf_falls_to_1_percent_of_body_weight_between_samples():
+    """The GRF falls linearly to 0 at t_end over 0.1 s while the BCM decelerates at g: take-off is
+    when it reaches 1% BW, 1 ms before t_end, wherever that falls between the 1 ms samples, and the
+    flight height is v there squared over 2g, so it moves with t_end continuously (the first sample
+    below 1% BW would make it jump by v g dt / g = 2.5 mm per sample)."""
+    flights = []
+    for t_end in 0.150 + 0.001 * np.linspace(0.0, 1.0, 11):
+        jump = FakeJump(2.5)
+        t = jump.time
+        jump.grf[:, :, 2] = 0.5 * 700.0 * np.clip((t_end - t) / 0.1, 0.0, None)[:, None]
+        jump.bcm_vel[:, 2] = 2.5 - 9.81 * (t - t_end)
+        state = takeoff(jump)
+        assert state.time_s == pytest.approx(t_end - 0.001, abs=1e-12)
+        assert state.vertical_velocity_mps == pytest.approx(2.5 + 9.81 * 0.001, abs=1e-12)
+        assert state.bcm_height_m == pytest.approx(np.interp(t_end - 0.001, t, jump.bcm_pos[:, 2]), abs=1e-12)
+        flights.append(flight_height(jump))
+    assert flights == pytest.approx([(2.5 + 9.81 * 0.001) ** 2 / (2 * 9.81)] * 11, abs=1e-12)
+    assert takeoff(FakeJump(0, k=None)) is None and flight_height(FakeJump(0, k=None)) == 0.0
 
 
 def test_countermovement_is_the_bcm_dip_below_the_start_before_take_off():

@@ -23,9 +23,10 @@ from pathlib import Path
 
 import numpy as np
 
+from jumpsim.metrics import flight_height
 from jumpsim.model import build
 from jumpsim.muscles import MuscleTable
-from jumpsim.optimize.objectives import EFFORT_WEIGHTS, flight_height
+from jumpsim.optimize.objectives import EFFORT_WEIGHTS
 from jumpsim.optimize.space import MotorProgram
 from jumpsim.pattern import Pattern
 from jumpsim.pose import start_state

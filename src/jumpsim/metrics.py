@@ -1,6 +1,7 @@
 """The figures of a jump, from its Trajectory.
 
-Take-off: the first time the total vertical GRF falls below 1% of body weight. Push-off: from the
+Take-off: when the total vertical GRF falls to 1% of body weight (between samples, by linear
+interpolation; the windows "up to take-off" end at the first sample below it). Push-off: from the
 first departure of the total vertical GRF from its start value by 2% of body weight to take-off, as
 force plates time it (onset when the force leaves body weight by a few SD of quiet standing, e.g.
 5 SD in Owen et al. 2014, J Strength Cond Res 28:1552; a simulated stance has no noise, so a fixed
@@ -74,14 +75,42 @@ def takeoff_index(traj: Trajectory) -> int | None:
     return int(below[0]) if below.size else None
 
 
+@dataclass(frozen=True)
+class Takeoff:
+    """The body's state at the instant of take-off."""
+    time_s: float
+    bcm_height_m: float
+    vertical_velocity_mps: float
+
+
+def takeoff(traj: Trajectory) -> Takeoff | None:
+    """The instant the total vertical GRF falls to 1% of body weight (None if it never does), linear
+    between the two samples around it, with the BCM height and vertical velocity there. Why not the
+    first sample below: in the last push v still grows by up to g dt per 0.5 ms step, so a crossing
+    moving by one step would change v^2/2g by ~1 mm, and the 1 mm tolerance of a target height
+    could then be met or missed by rounding; interpolated, the flight height moves continuously."""
+    k = takeoff_index(traj)
+    if k is None:
+        return None
+    fz = traj.grf[:, :, 2].sum(axis=1)
+    below = 1.0 if k == 0 else (fz[k - 1] - TAKEOFF_GRF_FRACTION * traj.body_weight_n) / (fz[k - 1] - fz[k])
+    at = lambda x: float(x[k] if k == 0 else x[k - 1] + below * (x[k] - x[k - 1]))  # noqa: E731
+    return Takeoff(at(traj.time), at(traj.bcm_pos[:, 2]), at(traj.bcm_vel[:, 2]))
+
+
+def flight_height(traj: Trajectory) -> float:
+    """v_takeoff^2 / 2g (0 if it never takes off or leaves the ground moving down)."""
+    state = takeoff(traj)
+    return 0.0 if state is None else max(state.vertical_velocity_mps, 0.0) ** 2 / (2 * traj.gravity)
+
+
 def apex_height(traj: Trajectory) -> float:
     """The jump's objective: apex BCM height if it took off (ballistic from take-off), else the
     highest BCM reached on the ground (so a failed jump still scores finitely)."""
-    k = takeoff_index(traj)
-    if k is None:
+    state = takeoff(traj)
+    if state is None:
         return float(traj.bcm_pos[:, 2].max())
-    vz = traj.bcm_vel[k, 2]
-    return float(traj.bcm_pos[k, 2] + max(vz, 0.0) ** 2 / (2 * traj.gravity))
+    return state.bcm_height_m + flight_height(traj)
 
 
 def countermovement(traj: Trajectory, end: int | None = None) -> float:
@@ -178,20 +207,19 @@ def metrics(traj: Trajectory, standing_bcm_height_m: float | None = None) -> Jum
     fz = traj.grf[:end, :, 2].sum(axis=1)
     moved = np.nonzero(np.abs(fz - fz[0]) > PUSHOFF_GRF_FRACTION * traj.body_weight_n)[0]
     peak = int(np.argmax(fz))
-    vz = float(traj.bcm_vel[k, 2]) if k is not None else None
-    flight = max(vz, 0.0) ** 2 / (2 * traj.gravity) if vz is not None else 0.0
+    state = takeoff(traj)
     onsets = force_onsets(traj, end)
     extension_onset, peak_time, peak_velocity = joint_extension(traj, end)
     return JumpMetrics(
         took_off=k is not None,
-        takeoff_time_s=float(traj.time[k]) if k is not None else None,
-        pushoff_duration_s=float(traj.time[k] - traj.time[moved[0]]) if k is not None and moved.size else None,
-        flight_height_m=float(flight),
+        takeoff_time_s=state.time_s if state else None,
+        pushoff_duration_s=state.time_s - float(traj.time[moved[0]]) if state and moved.size else None,
+        flight_height_m=flight_height(traj),
         apex_bcm_height_m=apex_height(traj),
         start_bcm_height_m=float(z[0]),
         countermovement_m=countermovement(traj, end),
         standing_bcm_height_m=float(standing_bcm_height_m),
-        takeoff_vertical_velocity_mps=vz,
+        takeoff_vertical_velocity_mps=state.vertical_velocity_mps if state else None,
         peak_vertical_grf_bw=float(fz[peak] / traj.body_weight_n),
         bcm_height_at_peak_grf_m=float(z[peak]),
         force_onset_order=force_onset_order(onsets),

@@ -34,8 +34,8 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from jumpsim.metrics import (apex_height, countermovement, flight_rotation_deg, hip_flexion_at_takeoff_deg,
-                             hip_push_lead_s, off_sagittal_excursion_deg, takeoff_index)
+from jumpsim.metrics import (apex_height, countermovement, flight_height, flight_rotation_deg,
+                             hip_flexion_at_takeoff_deg, hip_push_lead_s, off_sagittal_excursion_deg, takeoff_index)
 from jumpsim.model import build
 from jumpsim.muscles import MuscleTable
 from jumpsim.optimize.space import FULL, FullSpace, MotorProgram
@@ -123,15 +123,6 @@ def form_excess(traj: Trajectory, model: mujoco.MjModel, limits: dict) -> tuple[
     measured = {k: FORM_MEASURES[k](traj, model) for k in limits}
     excess = sum(max(measured[k] - limit, 0.0) for k, limit in limits.items())
     return measured, min(excess, FORM_PENALTY_CAP)
-
-
-def flight_height(traj: Trajectory) -> float:
-    """v_takeoff^2 / 2g (0 if it never takes off or leaves the ground moving down)."""
-    k = takeoff_index(traj)
-    if k is None:
-        return 0.0
-    vz = float(traj.bcm_vel[k, 2])
-    return max(vz, 0.0) ** 2 / (2 * traj.gravity)
 
 
 class JumpObjective:
