@@ -13,10 +13,10 @@ from jumpsim.optimize import objectives as objectives_module
 from jumpsim.optimize.bremermann import quartic_coefficients, stationary_points
 from jumpsim.optimize.checkpoint import Checkpointer, checkpoint_path
 from jumpsim.optimize.objectives import (FORM_APEX_M_PER_UNIT, FORM_LIMITS, FORM_MISS_M_PER_UNIT, HIP_LEAD_S,
-                                         MAXIMAL_FORM_LIMITS, PENALTY_PER_M, TOLERANCE_M, UNSTABLE_SCORE_MAX,
-                                         form_excess)
+                                         MAXIMAL_FORM_LIMITS, PENALTY_PER_M, TAKEOFF_WINDOW_MARGIN_S, TOLERANCE_M,
+                                         UNSTABLE_SCORE_MAX, form_excess, simulate_robust)
 from jumpsim.metrics import (EXTENSION_ONSET_DPS, OFF_SAGITTAL_DOFS, countermovement, flight_height,
-                             flight_rotation_deg, hip_push_lead_s, joint_extension, takeoff)
+                             flight_rotation_deg, hip_push_lead_s, joint_extension, takeoff, takeoff_index)
 from jumpsim.model import build
 from jumpsim.muscles import MuscleTable
 from jumpsim.pattern import Pattern
@@ -205,6 +205,28 @@ def test_unstable_simulations_score_badly_but_finitely(start, monkeypatch):
     scores = obj(np.array([good, good, good]))
     assert scores[1] == UNSTABLE_SCORE_MAX and np.isfinite(scores).all()
     assert scores[0] == scores[2] < scores[1]
+
+
+def test_max_height_scores_do_not_depend_on_its_first_simulation_window(start):
+    """MaxHeight simulates up to take-off, first for a window ending 30 ms after the previous
+    population's latest take-off: the scores are those of whole simulations, bit for bit, with no
+    window, that window, or one that ends before any take-off; the held squat never takes off."""
+    shipped = Pattern.from_json(resources.files("jumpsim.data").joinpath("max_height_squat100.json").read_text())
+    lo, hi = Pattern.bounds()
+    rng = np.random.default_rng(7)
+    X = np.clip(shipped.vector() + 0.1 * (hi - lo) * rng.standard_normal((5, len(lo))), lo, hi)
+    X = np.vstack([X, Pattern.holding().vector()])
+    obj = MaxHeight(start)
+    trajs = simulate_robust(obj.patterns(X), start, obj.duration, obj.model, 2)
+    whole = [obj.score_trajectory(t).score for t in trajs]
+    takeoffs = [t.time[takeoff_index(t)] for t in trajs[:5]]
+    assert takeoff_index(trajs[5]) is None and max(takeoffs) + TAKEOFF_WINDOW_MARGIN_S < obj.duration
+    assert obj.window_s is None
+    first = obj(X)
+    assert obj.window_s == max(takeoffs) + TAKEOFF_WINDOW_MARGIN_S
+    assert np.array_equal(first, whole) and np.array_equal(obj(X), whole)
+    obj.window_s = 0.05
+    assert np.array_equal(obj(X), whole)
 
 
 class FakeJump:

@@ -99,6 +99,24 @@ def test_batched_equals_one_at_a_time(example_pattern, all_on_pattern, squat, ex
     assert all(np.array_equal(a.muscle_force, b.muscle_force) for a, b in zip(batch, again))
 
 
+def test_until_takeoff_is_the_full_simulation_cut_at_take_off_for_any_first_window(example_pattern,
+                                                                                   all_on_pattern, squat, example):
+    """A trajectory simulated until take-off is the whole one's first k+1 samples, bit for bit, whether
+    the first window ends before every take-off, between them or after them; one that never takes
+    off (the held squat) runs the whole duration."""
+    patterns = [example_pattern, all_on_pattern, Pattern.holding()]
+    full = simulate_many(patterns, squat, duration=0.6, nthread=2)
+    ends = [takeoff_index(t) for t in full]
+    assert ends[0] is not None and ends[1] is not None and ends[2] is None
+    for window_s in (None, 0.05, (ends[0] + ends[1]) / 2 * 0.0005, 0.59):
+        cut = simulate_many(patterns, squat, duration=0.6, nthread=2, until_takeoff=True, window_s=window_s)
+        for whole, part, k in zip(full, cut, ends):
+            n = len(whole.time) if k is None else k + 1
+            assert len(part.time) == n and takeoff_index(part) == k
+            for key, arr in part.arrays().items():
+                assert np.array_equal(arr, whole.arrays()[key][:n] if key != "muscle_names" else whole.muscle_names), key
+
+
 def test_trajectory_shapes(example, model):
     n = len(example.time)
     assert example.qpos.shape == (n, model.nq) and example.grf.shape == (n, 2, 3)

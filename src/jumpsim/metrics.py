@@ -29,9 +29,8 @@ import numpy as np
 
 from jumpsim.model import GROUPS, SIDES, build
 from jumpsim.muscles import MuscleTable
-from jumpsim.simulate import Trajectory
+from jumpsim.simulate import TAKEOFF_GRF_FRACTION, Trajectory, first_takeoff_sample
 
-TAKEOFF_GRF_FRACTION = 0.01
 PUSHOFF_GRF_FRACTION = 0.02
 FORCE_ONSET_FRACTION = 0.25   # of a muscle's rise from its holding force to its push-off peak
 FORCE_RISE_MIN_FRACTION = 0.02  # of F_max: a smaller rise is no onset (the muscle was not used)
@@ -70,9 +69,7 @@ class JumpMetrics:
 
 def takeoff_index(traj: Trajectory) -> int | None:
     """Index of the first sample with total vertical GRF below 1% of body weight, or None."""
-    fz = traj.grf[:, :, 2].sum(axis=1)
-    below = np.nonzero(fz < TAKEOFF_GRF_FRACTION * traj.body_weight_n)[0]
-    return int(below[0]) if below.size else None
+    return first_takeoff_sample(traj.grf[:, :, 2].sum(axis=1), traj.body_weight_n)
 
 
 @dataclass(frozen=True)

@@ -6,6 +6,9 @@
 
 Uses mujoco.rollout: the GIL is released and each thread has its own MjData; every simulation is
 independent of the thread that runs it, so batched and one-at-a-time results are identical.
+With until_takeoff=True each trajectory ends at its take-off sample, and only its push-off must be
+stable: what a maximal jump's score needs, in fewer steps when a first window (window_s) that ends
+soon after the take-offs is given (see simulate_many).
 """
 from __future__ import annotations
 
@@ -22,6 +25,7 @@ from jumpsim.pose import StartState, typical_squat
 
 DEFAULT_DURATION_S = 0.6
 MAX_DURATION_S = 5.0
+TAKEOFF_GRF_FRACTION = 0.01  # take-off: the total vertical GRF falls below 1% of body weight
 _SPEC = mujoco.mjtState.mjSTATE_FULLPHYSICS
 
 
@@ -89,10 +93,23 @@ def _check_duration(duration: float, timestep: float) -> int:
     return max(2, int(round(duration / timestep)))
 
 
+def first_takeoff_sample(fz_total: np.ndarray, body_weight_n: float) -> int | None:
+    """Index of the first sample with total vertical GRF below TAKEOFF_GRF_FRACTION of body weight."""
+    below = np.nonzero(fz_total < TAKEOFF_GRF_FRACTION * body_weight_n)[0]
+    return int(below[0]) if below.size else None
+
+
 def simulate_many(patterns: list[Pattern], start: StartState | None = None,
                   duration: float = DEFAULT_DURATION_S, *, model: mujoco.MjModel | None = None,
-                  nthread: int | None = None) -> list[Trajectory]:
-    """Simulates every pattern from the same start; nthread defaults to all cores."""
+                  nthread: int | None = None, until_takeoff: bool = False,
+                  window_s: float | None = None) -> list[Trajectory]:
+    """Simulates every pattern from the same start; nthread defaults to all cores.
+
+    until_takeoff: each trajectory ends at its first take-off sample (or at `duration` if it never
+    takes off), and only that part must be stable. All are first simulated for `window_s` (default:
+    the whole duration); those that have not taken off by then are simulated again, from the start,
+    for the whole duration. A rollout's first steps are the same, bit for bit, whatever its length,
+    so the window changes only the time spent, never a trajectory."""
     model = model or build()
     start = start or typical_squat(model)
     nstep = _check_duration(duration, model.opt.timestep)
@@ -100,19 +117,39 @@ def simulate_many(patterns: list[Pattern], start: StartState | None = None,
     times = np.arange(nstep) * model.opt.timestep
     controls = np.stack([p.excitation(times, start.holding) for p in patterns])
     init = start.physics_state(model)
+    first = nstep if window_s is None or not until_takeoff else min(nstep, _check_duration(window_s, model.opt.timestep))
     threads = nthread if len(patterns) > 1 else 0
     datas = [mujoco.MjData(model) for _ in range(max(1, threads))]
+    runs: list = [None] * len(patterns)
+    todo = list(range(len(patterns)))
     with rollout.Rollout(nthread=threads) as pool:
-        state, sensor = pool.rollout(model, datas, init[None, :], controls, nstep=nstep)
-    # MuJoCo resets an unstable simulation (bad acceleration) to the model's default state: a reset
-    # shows as time starting again, a divergence as non-finite numbers
-    clock = init[0] + model.opt.timestep * np.arange(1, nstep + 1)
-    bad = [i for i in range(len(patterns)) if not (np.isfinite(state[i]).all() and np.isfinite(sensor[i]).all()
-                                                   and np.allclose(state[i, :, 0], clock, atol=1e-9))]
+        for steps in dict.fromkeys((first, nstep)):  # the window, then the whole duration if still needed
+            state, sensor = pool.rollout(model, datas, init[None, :], controls[todo, :steps], nstep=steps)
+            for j, i in enumerate(todo):
+                runs[i] = _until_takeoff(model, state[j], sensor[j]) if until_takeoff else (state[j], sensor[j])
+            todo = [i for i in todo if len(runs[i][0]) == steps < nstep]  # not taken off in the window
+            if not todo:
+                break
+    bad = [i for i, (state, sensor) in enumerate(runs) if not _stable(init, state, sensor, model.opt.timestep)]
     if bad:
         raise SimulationError(f"{len(bad)} simulation(s) went unstable (divergence or MuJoCo reset): "
                               f"{bad[:10]}", bad)
-    return [_trajectory(model, init, state[i], sensor[i], controls[i], times) for i in range(len(patterns))]
+    return [_trajectory(model, init, state, sensor, controls[i, :len(state)], times[:len(state)])
+            for i, (state, sensor) in enumerate(runs)]
+
+
+def _until_takeoff(model, state, sensor):
+    """A rollout cut after its first take-off sample."""
+    out = model.sensor("body_outputs").adr[0]
+    k = first_takeoff_sample(sensor[:, out + 2] + sensor[:, out + 8], float(sum(model.body_mass)) * -model.opt.gravity[2])
+    return (state, sensor) if k is None else (state[:max(k + 1, 2)], sensor[:max(k + 1, 2)])  # >= 2 samples
+
+
+def _stable(init, state, sensor, timestep) -> bool:
+    # MuJoCo resets an unstable simulation (bad acceleration) to the model's default state: a reset
+    # shows as time starting again, a divergence as non-finite numbers
+    clock = init[0] + timestep * np.arange(1, len(state) + 1)
+    return bool(np.isfinite(state).all() and np.isfinite(sensor).all() and np.allclose(state[:, 0], clock, atol=1e-9))
 
 
 def simulate(pattern: Pattern, start: StartState | None = None, duration: float = DEFAULT_DURATION_S,

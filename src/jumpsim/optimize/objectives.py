@@ -25,7 +25,8 @@ The maximal jump also finishes its hip extension before take-off, as the paper's
 
 Robustness: if a simulation goes unstable (`SimulationError`), the batch is simulated again without
 the unstable patterns (simulations are independent and bit-identical in any batch), and the
-unstable ones get the finite score `UNSTABLE_SCORE`, worse than any simulated jump.
+unstable ones get the finite score `UNSTABLE_SCORE`, worse than any simulated jump. The maximal
+jump is simulated up to take-off only (MaxHeight.simulate), so only its push-off must be stable.
 """
 from __future__ import annotations
 
@@ -48,6 +49,7 @@ UNSTABLE_SCORE_MAX = 1.0
 TOLERANCE_M = 0.001          # |flight height - H| allowed
 PENALTY_PER_M = 1000.0       # 1 per mm of violation beyond the tolerance
 NO_TAKEOFF_REFERENCE_M = 3.0  # a BCM height no jump on the ground reaches (orders non-take-offs)
+TAKEOFF_WINDOW_MARGIN_S = 0.03  # MaxHeight's first window: the previous population's latest take-off + this
 FORM_LIMITS = {"off_sagittal_deg": 10.0, "flight_rotation_deg": 10.0, "countermovement_mm": 2.0}
 HIP_LEAD_S = 0.005  # the net hip moment stops extending at least this long before take-off
 MAXIMAL_FORM_LIMITS = FORM_LIMITS | {"hip_extending_late_ms": 0.0, "hip_at_takeoff_deg": 8.5}
@@ -66,15 +68,16 @@ def check_effort(effort: str) -> str:
 
 
 def simulate_robust(patterns: list[Pattern], start, duration: float, model: mujoco.MjModel,
-                    nthread: int | None) -> list[Trajectory | None]:
-    """simulate_many, with None for the patterns whose simulation went unstable."""
+                    nthread: int | None, **options) -> list[Trajectory | None]:
+    """simulate_many (with its `options`), with None for the patterns whose simulation went unstable."""
     out: list[Trajectory | None] = [None] * len(patterns)
     todo = list(range(len(patterns)))
     while todo:
         batch = [patterns[i] for i in todo]
         try:
             # one pattern runs on the calling thread (simulate_many's pool wants nthread=0 then)
-            trajs = simulate_many(batch, start, duration, model=model, nthread=0 if len(batch) == 1 else nthread)
+            trajs = simulate_many(batch, start, duration, model=model, nthread=0 if len(batch) == 1 else nthread,
+                                  **options)
         except SimulationError as err:
             bad = {todo[j] for j in err.indices}
             if not bad:
@@ -147,9 +150,11 @@ class JumpObjective:
         return [self.space.pattern(x) for x in X]
 
     def evaluate(self, X) -> list[Evaluation]:
-        trajs = simulate_robust(self.patterns(X), self.start, self.duration, self.model, self.nthread)
-        self.last = [self.score_trajectory(t) for t in trajs]
+        self.last = [self.score_trajectory(t) for t in self.simulate(self.patterns(X))]
         return self.last
+
+    def simulate(self, patterns: list[Pattern]) -> list[Trajectory | None]:
+        return simulate_robust(patterns, self.start, self.duration, self.model, self.nthread)
 
     def __call__(self, X) -> np.ndarray:
         return np.array([e.score for e in self.evaluate(X)])
@@ -168,6 +173,19 @@ class MaxHeight(JumpObjective):
     failed jumps are finite and ordered by how high they got; an unstable simulation scores
     UNSTABLE_SCORE_MAX (+1), worse than any simulated pattern (apex > 0.5 m, penalty <= 1 m)."""
     name = "max_height"
+    window_s: float | None = None  # the first simulation window of the next population
+
+    def simulate(self, patterns):
+        """Up to take-off only: the score needs no more, and a simulation that goes unstable later (in
+        the flight) still scores its jump. First for a window that ends TAKEOFF_WINDOW_MARGIN_S after
+        the previous population's latest take-off, which successive populations of a search mostly
+        share; the patterns still on the ground then are simulated again for the whole duration
+        (simulate_many: the window never changes a trajectory, so neither does it a score)."""
+        trajs = simulate_robust(patterns, self.start, self.duration, self.model, self.nthread, until_takeoff=True,
+                                window_s=self.window_s)
+        ends = [t.time[-1] for t in trajs if t is not None and takeoff_index(t) is not None]
+        self.window_s = max(ends) + TAKEOFF_WINDOW_MARGIN_S if ends else None
+        return trajs
 
     def score_trajectory(self, traj):
         if traj is None:

@@ -251,6 +251,8 @@ def optimize(squat_percent: float = 100.0, height_percent: float = 100.0, optimi
 
     best = space.pattern(res.x)
     traj = simulate_robust([best], start, duration, model, 0)[0]
+    if traj is None:  # possible for a maximal jump only, whose score saw the push-off alone
+        raise RuntimeError(f"the best pattern's simulation goes unstable after take-off: {best.to_dict()}")
     from jumpsim.metrics import metrics
     summary = metrics(traj).to_dict()
     effort_s = objective.effort(traj) if isinstance(objective, TargetHeight) else None
