@@ -13,8 +13,8 @@ from jumpsim.optimize import objectives as objectives_module
 from jumpsim.optimize.bremermann import quartic_coefficients, stationary_points
 from jumpsim.optimize.checkpoint import Checkpointer, checkpoint_path
 from jumpsim.optimize.objectives import (FORM_APEX_M_PER_UNIT, FORM_LIMITS, FORM_MISS_M_PER_UNIT, HIP_LEAD_S,
-                                         MAXIMAL_FORM_LIMITS, PENALTY_PER_M, TAKEOFF_WINDOW_MARGIN_S, TOLERANCE_M,
-                                         UNSTABLE_SCORE_MAX, form_excess, simulate_robust)
+                                         MAXIMAL_FORM_LIMITS, PENALTY_PER_M, SEARCH_TOLERANCE_M, TAKEOFF_WINDOW_MARGIN_S,
+                                         TOLERANCE_M, UNSTABLE_SCORE_MAX, form_excess, simulate_robust)
 from jumpsim.metrics import (EXTENSION_ONSET_DPS, OFF_SAGITTAL_DOFS, countermovement, flight_height,
                              flight_rotation_deg, hip_push_lead_s, joint_extension, takeoff, takeoff_index)
 from jumpsim.model import build
@@ -270,11 +270,14 @@ def test_target_height_penalty_dominates_effort(start):
     assert on.feasible(e.score)
     near = TargetHeight(start, flight_height_m=flight + 0.0009, duration=duration)
     assert near.score_trajectory(FakeJump(v)).score == pytest.approx(e.effort)  # within 1 mm: no penalty
+    edge = TargetHeight(start, flight_height_m=flight + 0.000995, duration=duration)  # the search keeps 10 um
+    assert not edge.feasible(edge.score_trajectory(FakeJump(v)).score)                # inside the promised 1 mm
+    assert SEARCH_TOLERANCE_M == TOLERANCE_M - 1e-5
     off = TargetHeight(start, flight_height_m=flight + 0.005, duration=duration)
     lazy = off.score_trajectory(FakeJump(v, activation=0.01)).score
     strong = off.score_trajectory(FakeJump(v, activation=1.0)).score
     assert lazy > duration and not off.feasible(lazy)  # worse than any on-target pattern (effort < duration)
-    assert lazy == pytest.approx(duration + PENALTY_PER_M * (0.005 - TOLERANCE_M) + 0.2 * 1e-4)
+    assert lazy == pytest.approx(duration + PENALTY_PER_M * (0.005 - SEARCH_TOLERANCE_M) + 0.2 * 1e-4)
     assert strong - lazy < 1.0  # effort only breaks ties among violators; 1 mm more miss costs 1
     # order of the infeasible: nearer flight heights, then take-off with no flight, then no take-off
     # ordered by the BCM height reached, then unstable
@@ -383,7 +386,7 @@ def test_form_beyond_its_limit_is_penalised(start, measure):
     assert on.feasible(on.score_trajectory(jump(2.5, limit - 1)).score)
     e = on.score_trajectory(jump(2.5, limit + 5))  # 5 units count as 5 mm of miss
     assert not on.feasible(e.score)
-    assert e.score == pytest.approx(0.2 + PENALTY_PER_M * (5 * FORM_MISS_M_PER_UNIT - TOLERANCE_M) + e.effort)
+    assert e.score == pytest.approx(0.2 + PENALTY_PER_M * (5 * FORM_MISS_M_PER_UNIT - SEARCH_TOLERANCE_M) + e.effort)
 
 
 def test_a_maximal_jump_that_pushes_the_hip_until_take_off_is_penalised(start):

@@ -46,7 +46,9 @@ from jumpsim.simulate import DEFAULT_DURATION_S, SimulationError, Trajectory, si
 # Maximal jump: -apex is about -1 m or more, so +1 is worse than any simulated pattern
 UNSTABLE_SCORE_MAX = 1.0
 # Target height: effort (weighted mean of a^2, s) <= duration; the penalty adds more than that
-TOLERANCE_M = 0.001          # |flight height - H| allowed
+TOLERANCE_M = 0.001          # |flight height - H| promised
+SEARCH_TOLERANCE_M = 0.00099  # allowed in the search: least effort lies at the edge, and on another CPU a
+                              # re-simulation differs in the last digits (~1e-8 m), so 10 um inside the promise
 PENALTY_PER_M = 1000.0       # 1 per mm of violation beyond the tolerance
 NO_TAKEOFF_REFERENCE_M = 3.0  # a BCM height no jump on the ground reaches (orders non-take-offs)
 TAKEOFF_WINDOW_MARGIN_S = 0.03  # MaxHeight's first window: the previous population's latest take-off + this
@@ -212,8 +214,9 @@ class TargetHeight(JumpObjective):
     push-offs, which is not how people jump lower (van Zandwijk et al. 2000: the same relative
     timing, lower amplitudes).
 
-    Constraint |flight height - H| <= TOLERANCE_M (1 mm), as a penalty that dominates effort: a
-    violating pattern scores duration + PENALTY_PER_M * (|flight height - H| - 1 mm) + effort, so it is
+    Constraint |flight height - H| <= TOLERANCE_M (1 mm; searched as SEARCH_TOLERANCE_M, 0.99 mm), as a
+    penalty that dominates effort: a violating pattern scores duration + PENALTY_PER_M *
+    (|flight height - H| - 0.99 mm) + effort, so it is
     worse than every pattern that meets the constraint (their effort is <= duration), and violators are
     ordered by their violation (1 per mm; effort only breaks near-ties). A pattern that never takes
     off counts as flight height -(NO_TAKEOFF_REFERENCE_M - highest BCM reached): worse than any
@@ -241,7 +244,7 @@ class TargetHeight(JumpObjective):
         return float((traj.activation ** 2 @ self.weights).sum() * traj.timestep)
 
     def _penalised(self, effort: float, miss_m: float) -> float:
-        excess = miss_m - TOLERANCE_M
+        excess = miss_m - SEARCH_TOLERANCE_M
         if excess <= 0:
             return effort
         return self.duration + PENALTY_PER_M * excess + effort
@@ -267,5 +270,5 @@ class TargetHeight(JumpObjective):
     def describe(self, score):
         if self.feasible(score):
             return f"effort {score:.5f} s (on target)"
-        miss = (score - self.duration) / PENALTY_PER_M + TOLERANCE_M
+        miss = (score - self.duration) / PENALTY_PER_M + SEARCH_TOLERANCE_M
         return f"off target by ~{1000 * miss:.1f} mm"
