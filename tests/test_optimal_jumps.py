@@ -157,9 +157,9 @@ def test_submaximal_jump_reaches_its_target_height(height, submaximal_jumps, typ
     _, prov, _, m = submaximal_jumps[height]
     assert prov["objective"] == "target_height" and prov["height_percent"] == height and prov["effort"] == "force"
     # the shipped target is that share of the shipped maximal jump's flight; re-simulated on another
-    # CPU the flight differs in the last digits (6e-9 m measured), so 1 um, far inside the 1 mm tolerance
+    # CPU the flight differs in the last digits (8e-9 m measured), so 1 um, far inside the 1 mm tolerance
     assert prov["target_flight_height_m"] == pytest.approx(height / 100 * typical_jump[1].flight_height_m, abs=1e-6)
-    assert m.flight_height_m == pytest.approx(prov["target_flight_height_m"], abs=0.001)  # within 1 mm
+    assert m.flight_height_m == pytest.approx(prov["target_flight_height_m"], abs=0.001)  # within 1 mm (searched: 0.99)
 
 
 @pytest.mark.parametrize("height", SUBMAXIMAL)
@@ -190,7 +190,7 @@ def test_submaximal_jumps_keep_the_relative_timing(height, submaximal_jumps, typ
     follow: every main muscle's force rises at the same fraction of the push-off before take-off as
     in the maximal jump (within 0.1 of it), every one of them used, the rectus femoris still last,
     and the intervals between the muscles' onsets within 10 ms of the maximal jump's. (All onsets
-    come earlier before take-off, as the push-off is longer: 71 ms at 50%.)"""
+    come earlier before take-off, as the push-off is longer: 50-56 ms at 50%.)"""
     main = MONOARTICULAR + BIARTICULAR
 
     def before_takeoff(m):  # force onsets of the main muscles before take-off (s); nan if unused
