@@ -13,8 +13,9 @@ from jumpsim.optimize import objectives as objectives_module
 from jumpsim.optimize.bremermann import quartic_coefficients, stationary_points
 from jumpsim.optimize.checkpoint import Checkpointer, checkpoint_path
 from jumpsim.optimize.objectives import (FORM_APEX_M_PER_UNIT, FORM_LIMITS, FORM_MISS_M_PER_UNIT, HIP_LEAD_S,
-                                         MAXIMAL_FORM_LIMITS, PENALTY_PER_M, SEARCH_TOLERANCE_M, TAKEOFF_WINDOW_MARGIN_S,
-                                         TOLERANCE_M, UNSTABLE_SCORE_MAX, form_excess, simulate_robust)
+                                         MAXIMAL_FORM_LIMITS, PENALTY_PER_M, SEARCH_TOLERANCE_M,
+                                         TAKEOFF_WINDOW_MARGIN_S, TOLERANCE_M, UNSTABLE_SCORE_MAX, form_excess,
+                                         simulate_robust)
 from jumpsim.metrics import (EXTENSION_ONSET_DPS, OFF_SAGITTAL_DOFS, countermovement, flight_height,
                              flight_rotation_deg, hip_push_lead_s, joint_extension, takeoff, takeoff_index)
 from jumpsim.model import build

@@ -113,8 +113,10 @@ def test_until_takeoff_is_the_full_simulation_cut_at_take_off_for_any_first_wind
         for whole, part, k in zip(full, cut, ends):
             n = len(whole.time) if k is None else k + 1
             assert len(part.time) == n and takeoff_index(part) == k
+            whole_arrays = whole.arrays()
             for key, arr in part.arrays().items():
-                assert np.array_equal(arr, whole.arrays()[key][:n] if key != "muscle_names" else whole.muscle_names), key
+                expected = whole_arrays[key] if key == "muscle_names" else whole_arrays[key][:n]
+                assert np.array_equal(arr, expected), key
 
 
 def test_trajectory_shapes(example, model):

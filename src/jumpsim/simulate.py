@@ -117,7 +117,9 @@ def simulate_many(patterns: list[Pattern], start: StartState | None = None,
     times = np.arange(nstep) * model.opt.timestep
     controls = np.stack([p.excitation(times, start.holding) for p in patterns])
     init = start.physics_state(model)
-    first = nstep if window_s is None or not until_takeoff else min(nstep, _check_duration(window_s, model.opt.timestep))
+    first = nstep
+    if until_takeoff and window_s is not None:
+        first = min(nstep, _check_duration(window_s, model.opt.timestep))
     threads = nthread if len(patterns) > 1 else 0
     datas = [mujoco.MjData(model) for _ in range(max(1, threads))]
     runs: list = [None] * len(patterns)
@@ -139,10 +141,11 @@ def simulate_many(patterns: list[Pattern], start: StartState | None = None,
 
 
 def _until_takeoff(model, state, sensor):
-    """A rollout cut after its first take-off sample."""
+    """A rollout cut after its first take-off sample (keeping at least 2 samples)."""
     out = model.sensor("body_outputs").adr[0]
-    k = first_takeoff_sample(sensor[:, out + 2] + sensor[:, out + 8], float(sum(model.body_mass)) * -model.opt.gravity[2])
-    return (state, sensor) if k is None else (state[:max(k + 1, 2)], sensor[:max(k + 1, 2)])  # >= 2 samples
+    fz = sensor[:, out:out + 12].reshape(-1, 2, 6)[:, :, 2].sum(axis=1)  # the layout _trajectory reads
+    k = first_takeoff_sample(fz, float(sum(model.body_mass)) * float(-model.opt.gravity[2]))
+    return (state, sensor) if k is None else (state[:max(k + 1, 2)], sensor[:max(k + 1, 2)])
 
 
 def _stable(init, state, sensor, timestep) -> bool:
