@@ -12,13 +12,12 @@ from jumpsim.optimize import (CheckpointError, MaxHeight, TargetHeight, minimize
 from jumpsim.optimize import objectives as objectives_module
 from jumpsim.optimize.bremermann import quartic_coefficients, stationary_points
 from jumpsim.optimize.checkpoint import Checkpointer, checkpoint_path
-from jumpsim.optimize.objectives import (FORM_APEX_M_PER_UNIT, FORM_LIMITS, FORM_MISS_M_PER_UNIT,
-                                         HIP_IMPULSE_UNIT_NMS, HIP_LEAD_S, MAXIMAL_FORM_LIMITS, PENALTY_PER_M,
-                                         SEARCH_TOLERANCE_M, TAKEOFF_WINDOW_MARGIN_S, TOLERANCE_M,
-                                         UNSTABLE_SCORE_MAX, form_excess, simulate_robust)
+from jumpsim.optimize.objectives import (FORM_APEX_M_PER_UNIT, FORM_LIMITS, FORM_MISS_M_PER_UNIT, HIP_LEAD_S,
+                                         MAXIMAL_FORM_LIMITS, PENALTY_PER_M, SEARCH_TOLERANCE_M,
+                                         TAKEOFF_WINDOW_MARGIN_S, TOLERANCE_M, UNSTABLE_SCORE_MAX, form_excess,
+                                         simulate_robust)
 from jumpsim.metrics import (EXTENSION_ONSET_DPS, OFF_SAGITTAL_DOFS, countermovement, flight_height,
-                             flight_rotation_deg, hip_late_push_impulse_nms, hip_push_lead_s, joint_extension,
-                             takeoff, takeoff_index)
+                             flight_rotation_deg, hip_push_lead_s, joint_extension, takeoff, takeoff_index)
 from jumpsim.model import build
 from jumpsim.muscles import MuscleTable
 from jumpsim.pattern import Pattern
@@ -392,33 +391,26 @@ def test_form_beyond_its_limit_is_penalised(start, measure):
 
 
 def test_a_maximal_jump_that_pushes_the_hip_until_take_off_is_penalised(start):
-    """The muscles' net hip moment extends the hip (by `push` N m) until `late_s` before take-off:
-    within 5 ms of take-off each ms of it costs 1 cm of apex, and so does each ms at 100 N m of its
-    impulse there (a slope for pushes that last until take-off), and each degree of hip flexion at
-    take-off beyond 8.5 (the maximal jump only); a sub-maximal jump is free of all three."""
+    """The muscles' net hip moment extends the hip until `late_s` before take-off: each ms of extending
+    hip moment within 5 ms of take-off costs 1 cm of apex, and so does each degree of hip flexion at
+    take-off beyond 8.5 (the maximal jump only); a sub-maximal jump is free of both."""
     model = build()
     hip, hip_dof = model.jnt_qposadr[model.joint("hip_flexion_r").id], model.jnt_dofadr[model.joint("hip_flexion_r").id]
 
-    def jump(late_s, hip_deg=0.0, push=100.0, k=150, dt=0.001):
+    def jump(late_s, hip_deg=0.0, k=150, dt=0.001):
         j = FakeJump(2.5, k=k, dt=dt)
-        j.muscle_moment[:k - int(round(late_s / dt)) + 1, hip_dof] = -push  # extending: hip flexion is positive
+        j.muscle_moment[:k - int(round(late_s / dt)) + 1, hip_dof] = -100.0  # extending: hip flexion is positive
         j.muscle_moment[:, hip_dof + 1] = -100.0  # an adducting moment does not count
         j.qpos[:, hip] = np.radians(hip_deg)
         return j
 
     assert hip_push_lead_s(jump(0.0), model, HIP_LEAD_S) == 0.0
-    # samples 145..150 are the last 5 ms; extending on 145..148: 4 samples x 100 N m x 1 ms
-    assert hip_late_push_impulse_nms(jump(0.002), model, HIP_LEAD_S) == pytest.approx(0.4)
-    assert hip_late_push_impulse_nms(FakeJump(2.5, k=None), model, HIP_LEAD_S) is None
     obj = MaxHeight(start, duration=0.2)
     early = obj.score_trajectory(jump(0.006))
-    assert early.form["hip_extending_late_ms"] == early.form["hip_late_impulse"] == 0.0
+    assert early.form["hip_extending_late_ms"] == 0.0
     late = obj.score_trajectory(jump(0.002))
     assert late.form["hip_extending_late_ms"] == pytest.approx(3.0)
-    assert late.form["hip_late_impulse"] == pytest.approx(0.4 / HIP_IMPULSE_UNIT_NMS)
-    assert late.score == pytest.approx(early.score + (3 + 4) * FORM_APEX_M_PER_UNIT)
-    weak, hard = obj.score_trajectory(jump(0.0, push=50.0)), obj.score_trajectory(jump(0.0, push=200.0))
-    assert early.score < weak.score < hard.score  # pushing until take-off: the harder, the worse
+    assert late.score == pytest.approx(early.score + 3 * FORM_APEX_M_PER_UNIT)
     assert obj.score_trajectory(jump(0.006, hip_deg=8.0)).score == pytest.approx(early.score)
     flexed = obj.score_trajectory(jump(0.006, hip_deg=12.5))
     assert flexed.form["hip_at_takeoff_deg"] == pytest.approx(12.5)

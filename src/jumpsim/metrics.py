@@ -229,33 +229,17 @@ def metrics(traj: Trajectory, standing_bcm_height_m: float | None = None) -> Jum
     )
 
 
-def _hip_moment_before_takeoff(traj: Trajectory, model: mujoco.MjModel, window_s: float):
-    """The sample indices of the last `window_s` up to take-off and the muscles' net hip moment there
-    (right leg; the legs are alike), or None if the jump never takes off."""
+def hip_push_lead_s(traj: Trajectory, model: mujoco.MjModel, window_s: float) -> float | None:
+    """How long before take-off (s) the muscles' net hip moment (right leg; the legs are alike) last
+    extended the hip, looked for in the last `window_s` up to take-off: `window_s` if it did not
+    extend there, None if the jump never takes off."""
     k = takeoff_index(traj)
     if k is None:
         return None
-    steps = np.arange(max(0, k - int(round(window_s / traj.timestep))), k + 1)
-    return steps, traj.muscle_moment[steps, model.jnt_dofadr[model.joint("hip_flexion_r").id]]
-
-
-def hip_push_lead_s(traj: Trajectory, model: mujoco.MjModel, window_s: float) -> float | None:
-    """How long before take-off (s) the muscles' net hip moment last extended the hip, looked for in
-    the last `window_s` up to take-off: `window_s` if it did not extend there, None if the jump
-    never takes off."""
-    window = _hip_moment_before_takeoff(traj, model, window_s)
-    if window is None:
-        return None
-    steps, moment = window
+    steps = np.nonzero(traj.time[:k + 1] >= traj.time[k] - window_s)[0]
+    moment = traj.muscle_moment[steps, model.jnt_dofadr[model.joint("hip_flexion_r").id]]
     extending = steps[moment < 0]  # hip flexion is positive
-    return float(traj.time[steps[-1]] - traj.time[extending[-1]]) if len(extending) else window_s
-
-
-def hip_late_push_impulse_nms(traj: Trajectory, model: mujoco.MjModel, window_s: float) -> float | None:
-    """The muscles' extending hip impulse (N m s) in the last `window_s` up to take-off: the extending
-    part of the net hip moment summed over those samples times the step; None if it never takes off."""
-    window = _hip_moment_before_takeoff(traj, model, window_s)
-    return None if window is None else float(np.maximum(-window[1], 0.0).sum() * traj.timestep)
+    return float(traj.time[k] - traj.time[extending[-1]]) if len(extending) else window_s
 
 
 def hip_flexion_at_takeoff_deg(traj: Trajectory, model: mujoco.MjModel) -> float | None:

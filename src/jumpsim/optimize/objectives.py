@@ -19,11 +19,7 @@ mm, ms) beyond a limit penalised as 1 cm of apex or 1 mm of height miss:
     makes it a countermovement jump, a different task (REFERENCE.md section 6).
 The maximal jump also finishes its hip extension before take-off, as the paper's does (MAXIMAL_FORM_LIMITS):
   - the muscles' net hip moment stops extending at least 5 ms before take-off
-    (metrics.hip_push_lead_s), so the hip's work is done while the feet still push. That measure
-    is the same for every jump that pushes until take-off, however hard, which leaves the search no
-    slope out (measured: a CMA-ES run stayed at 5 ms late from 5000 to 12000 simulations), so the
-    extending hip impulse in those 5 ms counts too (metrics.hip_late_push_impulse_nms), a unit per
-    1 ms at 100 N m;
+    (metrics.hip_push_lead_s), so the hip's work is done while the feet still push;
   - it takes off with the hip no more flexed than a straight body: 8.5 deg, where gait2392's hip
     zero puts the HAT's centre of mass behind the thigh's line (README).
 
@@ -40,8 +36,7 @@ import mujoco
 import numpy as np
 
 from jumpsim.metrics import (apex_height, countermovement, flight_height, flight_rotation_deg,
-                             hip_flexion_at_takeoff_deg, hip_late_push_impulse_nms, hip_push_lead_s,
-                             off_sagittal_excursion_deg, takeoff_index)
+                             hip_flexion_at_takeoff_deg, hip_push_lead_s, off_sagittal_excursion_deg, takeoff_index)
 from jumpsim.model import build
 from jumpsim.muscles import MuscleTable
 from jumpsim.optimize.space import FULL, FullSpace, MotorProgram
@@ -59,8 +54,7 @@ NO_TAKEOFF_REFERENCE_M = 3.0  # a BCM height no jump on the ground reaches (orde
 TAKEOFF_WINDOW_MARGIN_S = 0.03  # MaxHeight's first window: the previous population's latest take-off + this
 FORM_LIMITS = {"off_sagittal_deg": 10.0, "flight_rotation_deg": 10.0, "countermovement_mm": 2.0}
 HIP_LEAD_S = 0.005  # the net hip moment stops extending at least this long before take-off
-HIP_IMPULSE_UNIT_NMS = 0.1  # a unit of extending hip impulse in that window: 1 ms at 100 N m
-MAXIMAL_FORM_LIMITS = FORM_LIMITS | {"hip_extending_late_ms": 0.0, "hip_late_impulse": 0.0, "hip_at_takeoff_deg": 8.5}
+MAXIMAL_FORM_LIMITS = FORM_LIMITS | {"hip_extending_late_ms": 0.0, "hip_at_takeoff_deg": 8.5}
 FORM_APEX_M_PER_UNIT = 0.01    # beyond a limit, per unit (deg, mm, ms): 1 cm of apex (maximal jump)
 FORM_MISS_M_PER_UNIT = 0.001   # or 1 mm of height miss (target height)
 FORM_PENALTY_CAP = 100.0       # units: keeps every penalised score better than an unstable one
@@ -115,11 +109,6 @@ def _hip_extending_late_ms(traj: Trajectory, model: mujoco.MjModel) -> float:
     return 0.0 if lead is None else 1000.0 * (HIP_LEAD_S - lead)  # None: never took off, scored by its height
 
 
-def _hip_late_impulse(traj: Trajectory, model: mujoco.MjModel) -> float:
-    impulse = hip_late_push_impulse_nms(traj, model, HIP_LEAD_S)
-    return 0.0 if impulse is None else impulse / HIP_IMPULSE_UNIT_NMS
-
-
 def _hip_at_takeoff_deg(traj: Trajectory, model: mujoco.MjModel) -> float:
     angle = hip_flexion_at_takeoff_deg(traj, model)
     return 0.0 if angle is None else angle
@@ -130,7 +119,6 @@ FORM_MEASURES = {
     "flight_rotation_deg": lambda traj, model: flight_rotation_deg(traj),
     "countermovement_mm": lambda traj, model: 1000.0 * countermovement(traj),
     "hip_extending_late_ms": _hip_extending_late_ms,
-    "hip_late_impulse": _hip_late_impulse,
     "hip_at_takeoff_deg": _hip_at_takeoff_deg,
 }
 
