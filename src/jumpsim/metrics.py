@@ -78,6 +78,7 @@ class Takeoff:
     time_s: float
     bcm_height_m: float
     vertical_velocity_mps: float
+    flight_height_m: float  # v^2 / 2g (0 if it leaves the ground moving down)
 
 
 def takeoff(traj: Trajectory) -> Takeoff | None:
@@ -92,13 +93,14 @@ def takeoff(traj: Trajectory) -> Takeoff | None:
     fz = traj.grf[:, :, 2].sum(axis=1)
     below = 1.0 if k == 0 else (fz[k - 1] - TAKEOFF_GRF_FRACTION * traj.body_weight_n) / (fz[k - 1] - fz[k])
     at = lambda x: float(x[k] if k == 0 else x[k - 1] + below * (x[k] - x[k - 1]))  # noqa: E731
-    return Takeoff(at(traj.time), at(traj.bcm_pos[:, 2]), at(traj.bcm_vel[:, 2]))
+    vz = at(traj.bcm_vel[:, 2])
+    return Takeoff(at(traj.time), at(traj.bcm_pos[:, 2]), vz, max(vz, 0.0) ** 2 / (2 * traj.gravity))
 
 
 def flight_height(traj: Trajectory) -> float:
     """v_takeoff^2 / 2g (0 if it never takes off or leaves the ground moving down)."""
     state = takeoff(traj)
-    return 0.0 if state is None else max(state.vertical_velocity_mps, 0.0) ** 2 / (2 * traj.gravity)
+    return 0.0 if state is None else state.flight_height_m
 
 
 def apex_height(traj: Trajectory) -> float:
@@ -107,7 +109,7 @@ def apex_height(traj: Trajectory) -> float:
     state = takeoff(traj)
     if state is None:
         return float(traj.bcm_pos[:, 2].max())
-    return state.bcm_height_m + flight_height(traj)
+    return state.bcm_height_m + state.flight_height_m
 
 
 def countermovement(traj: Trajectory, end: int | None = None) -> float:

@@ -140,10 +140,15 @@ def simulate_many(patterns: list[Pattern], start: StartState | None = None,
             for i, (state, sensor) in enumerate(runs)]
 
 
+def _grf_cop(model, sensor) -> np.ndarray:
+    """The plugin's per-foot GRF and centre of pressure, (n, 2, 6): left, right; force, then CoP."""
+    out = model.sensor("body_outputs").adr[0]
+    return sensor[:, out:out + 12].reshape(-1, 2, 6)
+
+
 def _until_takeoff(model, state, sensor):
     """A rollout cut after its first take-off sample (keeping at least 2 samples)."""
-    out = model.sensor("body_outputs").adr[0]
-    fz = sensor[:, out:out + 12].reshape(-1, 2, 6)[:, :, 2].sum(axis=1)  # the layout _trajectory reads
+    fz = _grf_cop(model, sensor)[:, :, 2].sum(axis=1)
     k = first_takeoff_sample(fz, float(sum(model.body_mass)) * float(-model.opt.gravity[2]))
     return (state, sensor) if k is None else (state[:max(k + 1, 2)], sensor[:max(k + 1, 2)])
 
@@ -168,7 +173,7 @@ def _trajectory(model, init, state, sensor, control, times) -> Trajectory:
     bcm = model.sensor("bcm_pos").adr[0]
     vel = model.sensor("bcm_vel").adr[0]
     out = model.sensor("body_outputs").adr[0]
-    grf_cop = sensor[:, out:out + 12].reshape(-1, 2, 6)
+    grf_cop = _grf_cop(model, sensor)
     return Trajectory(time=times, qpos=states[:, sl["qpos"]], qvel=states[:, sl["qvel"]],
                       bcm_pos=sensor[:, bcm:bcm + 3], bcm_vel=sensor[:, vel:vel + 3],
                       grf=grf_cop[:, :, :3].copy(), cop=grf_cop[:, :, 3:].copy(), excitation=control,
