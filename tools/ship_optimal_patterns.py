@@ -23,8 +23,10 @@ The 39-parameter search has many local optima, so one run from one start is not 
      the least-effort amplitude gains of the maximal pattern just chosen (timing "maximal", never the
      installed package's data), --submax-budget simulations each.
 After a revision of the model, `--warm DIR` continues from the optima of the model before it: steps
-1, 2 and 4 are replaced by one run per squat from DIR's maximal pattern of that squat (first seed),
-so the new optima inherit the search effort of the old ones; steps 3 and 5 follow as above. DIR's
+1 and 2 are replaced by one run per squat from DIR's maximal pattern of that squat (first seed),
+so the new optima inherit the search effort of the old ones; steps 3 and 5 follow as above, and of
+step 4 only the dips (the ends' looks came with the old optima; a dip is a local optimum they did not
+escape). DIR's
 name goes into the procedure: name it after the commit its patterns come from.
 Every run is a `jumpsim.optimize.optimize` call with a pattern file in --work (checkpointed: an
 interrupted run resumes; a finished one is not run again); the winners are written to --data
@@ -142,25 +144,27 @@ def main() -> None:
     def from_best(other: int) -> tuple:
         return f"from{other}", pattern(best[other][1]), shipped_max_pattern_name(other)
 
-    def find_second_looks() -> list:
-        """(squat, starts) for the dips and the two ends; each start a (tag, x0, x0 label)."""
+    def find_second_looks(ends: bool) -> list:
+        """(squat, starts) for the dips (and the two ends); each start a (tag, x0, x0 label)."""
         looks = []
         for i, squat in enumerate(squats):
             lower = squats[i - 1] if i > 0 else None
             upper = squats[i + 1] if i + 1 < len(squats) else None
             inner, outer = (upper, lower) if squat < 100 else (lower, upper)  # inner: nearer the typical squat
             if outer is None:
-                looks.append((squat, [from_best(inner), naive, naive]))
+                if ends:
+                    looks.append((squat, [from_best(inner), naive, naive]))
             elif best[squat][0] > max(best[inner][0], best[outer][0]):
                 looks.append((squat, [from_best(inner), from_best(outer), naive]))
         return looks
 
     last_round = sweep_to_fixed_point(1)
-    if not args.warm:  # warm starts carry the old model's second looks
-        for squat, starts in find_second_looks():
-            for seed, (tag, x0, label) in zip(args.dip_seeds, starts):
-                consider(squat, run(args.work, f"max{squat}_dip_{tag}_s{seed}", squat_percent=squat, seed=seed,
-                                    budget=args.dip_budget, x0=x0, x0_label=label))
+    looks = find_second_looks(ends=not args.warm)
+    for squat, starts in looks:
+        for seed, (tag, x0, label) in zip(args.dip_seeds, starts):
+            consider(squat, run(args.work, f"max{squat}_dip_{tag}_s{seed}", squat_percent=squat, seed=seed,
+                                budget=args.dip_budget, x0=x0, x0_label=label))
+    if looks:
         sweep_to_fixed_point(last_round + 1)
     for squat in squats:
         ship(best[squat][1], args.data / shipped_max_pattern_name(squat), procedure)
@@ -168,8 +172,9 @@ def main() -> None:
     ship(best[100][1], args.data / "example_pattern.json", procedure)
     flight = json.loads(best[100][1].read_text())["provenance"]["flight_height_m"]
     for percent in SUBMAXIMAL_PERCENTS:
-        run_file = run(args.work, f"sub100_h{percent}_program", squat_percent=100, height_percent=percent,
-                       seed=args.seeds[0], budget=args.submax_budget, max_height_m=flight,
+        # named after the maximal run it scales, so a cached one is never reused for another
+        run_file = run(args.work, f"sub100_h{percent}_program_{best[100][1].stem}", squat_percent=100,
+                       height_percent=percent, seed=args.seeds[0], budget=args.submax_budget, max_height_m=flight,
                        x0=pattern(best[100][1]), x0_label=shipped_max_pattern_name(100))
         name = f"target_height_squat100_height{percent}.json"
         ship(run_file, args.data / name, procedure)
