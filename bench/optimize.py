@@ -1,12 +1,13 @@
 """Benchmark of the jump optimizers (issue 3): from the typical squat (100%), maximal jump, on all cores.
 
     python bench/optimize.py [--budget N] [--optimizers cma,bremermann] [--seed S] [--nthread T]
-                             [--reference-apex M] [--throughput]
+                             [--reference-apex M] [--throughput] [--no-restarts]
 
 Prints one JSON line per optimizer: the evaluations and wall seconds (optimizer time, after the start
 posture is solved) to reach 99% of the best known maximal apex height (the objective's score: the
 apex minus the form penalty, which is 0 for jumps within the form limits), the best score,
-apex and flight height reached, and simulations per second. The best known apex is
+apex and flight height reached, simulations per second, and when CMA-ES restarted a stalled run
+(none with --no-restarts). The best known apex is
 --reference-apex if given, else
 the best of the shipped patterns jumpsim/data/max_height_squat100.json (if there is one) and
 example_pattern.json and of this benchmark's own runs. Both optimizers start from the naive
@@ -72,6 +73,7 @@ def main(argv=None) -> int:
     ap.add_argument("--reference-apex", type=float, default=None, help="best known maximal apex height, m")
     ap.add_argument("--throughput", action="store_true", help="first print the batch simulation rate")
     ap.add_argument("--progress", action="store_true", help="show progress bars on stderr")
+    ap.add_argument("--no-restarts", action="store_true", help="CMA-ES without its restarts of a stalled run")
     args = ap.parse_args(argv)
 
     from jumpsim.optimize import optimize
@@ -84,7 +86,8 @@ def main(argv=None) -> int:
     for name in args.optimizers.split(","):
         t = time.perf_counter()
         res = optimize(optimizer=name, seed=args.seed, budget=args.budget, progress=args.progress,
-                       nthread=args.nthread, x0=naive_start(), x0_label="naive squat jump")
+                       nthread=args.nthread, x0=naive_start(), x0_label="naive squat jump",
+                       restarts=not args.no_restarts)
         runs.append((name, res, time.perf_counter() - t))
     reference, source = args.reference_apex, "--reference-apex"
     if reference is None:
@@ -105,7 +108,8 @@ def main(argv=None) -> int:
             "best_flight_height_m": round(res.metrics["flight_height_m"], 5),
             "took_off": res.metrics["took_off"], "evaluations": res.evaluations,
             "optimizer_wall_s": round(opt_wall, 2), "total_wall_s": round(wall, 2),
-            "sims_per_s": round(res.evaluations / opt_wall, 1), "stop": res.stop}), flush=True)
+            "sims_per_s": round(res.evaluations / opt_wall, 1), "stop": res.stop,
+            "restarts": res.provenance.get("restarts", [])}), flush=True)
     return 0
 
 

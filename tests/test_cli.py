@@ -99,6 +99,13 @@ def test_optimize_from_a_start_pattern_writes_pattern_and_prints_metrics(pattern
     assert printed["took_off"] and len(doc["muscles"]) == 13
 
 
+@pytest.mark.parametrize("flags, restarts", [([], []), (["--no-restarts"], None)])
+def test_optimize_cma_restarts_a_stalled_maximal_search_unless_told_not_to(flags, restarts, tmp_path):
+    out = tmp_path / "max.json"
+    assert main(["optimize", "--budget", "15", "--out", str(out), "--no-progress", *flags]) == 0
+    assert json.loads(out.read_text())["provenance"].get("restarts") == restarts  # 15 simulations: no stall yet
+
+
 @pytest.mark.parametrize("timing, effort", [("maximal", "force"), ("free", "volume")])
 def test_optimize_a_target_height_with_either_timing(timing, effort, tmp_path, capsys):
     out = tmp_path / "low.json"

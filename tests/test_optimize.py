@@ -12,6 +12,7 @@ from jumpsim.optimize import (CheckpointError, MaxHeight, TargetHeight, minimize
 from jumpsim.optimize import objectives as objectives_module
 from jumpsim.optimize.bremermann import quartic_coefficients, stationary_points
 from jumpsim.optimize.checkpoint import Checkpointer, checkpoint_path
+from jumpsim.optimize.cmaes import check_stall, stalled
 from jumpsim.optimize.objectives import (FORM_APEX_M_PER_UNIT, FORM_LIMITS, FORM_MISS_M_PER_UNIT, HIP_LEAD_S,
                                          MAXIMAL_FORM_LIMITS, PENALTY_PER_M, SEARCH_TOLERANCE_M,
                                          TAKEOFF_WINDOW_MARGIN_S, TOLERANCE_M, UNSTABLE_SCORE_MAX, form_excess,
@@ -115,6 +116,65 @@ def test_analytic_checkpoint_resume_equals_uninterrupted(minimize, tmp_path):
         minimize(f, *args, seed=5, progress=False, checkpointer=Checkpointer(path, {"problem": "other"}))
 
 
+def test_a_run_stalls_when_its_best_improved_less_than_the_tolerance_over_its_last_evaluations():
+    run_best = [(1, 5.0), (7, 4.0), (13, 3.9), (19, 3.85)]  # (evaluations, best score) per generation
+    assert stalled(run_best, 12, 0.2)  # since evaluation 7: 4.0 -> 3.85
+    assert not stalled(run_best, 12, 0.1)
+    assert not stalled(run_best, 18, 0.2)  # since evaluation 1: 5.0 -> 3.85
+    assert not stalled(run_best, 19, 1e9)  # younger than the window: never judged
+    for bad in [(0, 0.1), (10, -1.0), (10, float("nan")), 5, (True, 0.1)]:
+        with pytest.raises(ValueError, match="stall"):
+            check_stall(bad)
+
+
+def test_cma_restarts_a_stalled_run_from_x0_and_keeps_the_best():
+    seen = []
+
+    def plateau(X):  # improves up to x[0] = 0.5, flat beyond: a run gets there and stalls
+        X = np.atleast_2d(X)
+        seen.append(X.copy())
+        return -np.minimum(X[:, 0], 0.5)
+
+    x0, lo, hi = np.array([0.05, 0.5, 0.5]), np.zeros(3), np.ones(3)
+    stall = (60, 1e-6)
+    res = minimize_cma(plateau, x0, lo, hi, budget=600, seed=4, popsize=6, progress=False, stall=stall)
+    assert res.restarts and res.evaluations == sum(len(X) for X in seen) <= 600
+    ends = np.cumsum([len(X) for X in seen])
+    for r in res.restarts:
+        before, after = seen[int(np.searchsorted(ends, r))], seen[int(np.searchsorted(ends, r)) + 1]
+        assert before[:, 0].mean() > 0.4  # the stalled run sat on the plateau
+        assert abs(after[:, 0].mean() - x0[0]) < 0.15  # the new run samples around x0 (sigma0 0.15)
+    assert np.all(np.diff([0] + res.restarts) >= stall[0])
+    assert res.f == -0.5 and res.f == min(-np.minimum(X[:, 0], 0.5).min() for X in seen)
+    assert "restarted after" in res.stop
+    plain = minimize_cma(plateau, x0, lo, hi, budget=600, seed=4, popsize=6, progress=False)
+    assert not plain.restarts  # without stall: one run, bit-identical up to the first restart
+    first = next(i for i, h in enumerate(res.history) if h["evaluations"] > res.restarts[0])
+    assert [h["best_score"] for h in res.history[:first]] == [h["best_score"] for h in plain.history[:first]]
+
+
+def test_cma_resumes_across_a_restart(tmp_path):
+    f = lambda X: -np.minimum(np.atleast_2d(X)[:, 0], 0.5)  # noqa: E731
+    args = (np.array([0.05, 0.5]), np.zeros(2), np.ones(2), 300)
+    kwargs = dict(seed=1, popsize=6, progress=False, stall=(40, 1e-6))
+    whole = minimize_cma(f, *args, **kwargs)
+    calls = []
+
+    def flaky(X):
+        calls.append(1)
+        if len(calls) == 2 + (whole.restarts[0] + 12) // 6:  # after the first restart
+            raise KeyboardInterrupt
+        return f(X)
+
+    path, key = tmp_path / "state.pkl", {"problem": "plateau"}
+    with pytest.raises(KeyboardInterrupt):
+        minimize_cma(flaky, *args, checkpointer=Checkpointer(path, key, every=1), **kwargs)
+    resumed = minimize_cma(f, *args, checkpointer=Checkpointer(path, key, every=1), **kwargs)
+    assert resumed.restarts == whole.restarts and len(whole.restarts) >= 2
+    assert resumed.f == whole.f and np.array_equal(resumed.x, whole.x)
+    assert [h["best_score"] for h in resumed.history] == [h["best_score"] for h in whole.history]
+
+
 # ---------------- on the jump ----------------
 
 @pytest.fixture(scope="module")
@@ -146,7 +206,7 @@ def test_optimizers_improve_the_apex_height(optimizer):
     assert res.provenance == {"objective": "max_height", "squat_percent": 100.0, "height_percent": 100.0,
                               "optimizer": optimizer, "seed": 0, "evaluations": res.evaluations,
                               "start": "weak", "flight_height_m": res.metrics["flight_height_m"],
-                              "version": res.provenance["version"]}
+                              "version": res.provenance["version"]} | ({"restarts": []} if optimizer == "cma" else {})
     lo, hi = Pattern.bounds()
     v = res.pattern.vector()
     assert (v >= lo).all() and (v <= hi).all()

@@ -56,7 +56,9 @@ def run(work: Path, tag: str, **kwargs) -> Path:
     """One optimization into work/TAG.json (skipped if that file exists)."""
     out = work / f"{tag}.json"
     if not out.exists():
-        optimize(out=out, progress=False, **kwargs)
+        # one run each, no restarts: most start from an optimum to refine it, and the procedure
+        # restarts by itself (seeds, neighbours, second looks)
+        optimize(out=out, progress=False, restarts=False, **kwargs)
     print(f"{tag}: {json.loads(out.read_text())['description']}", flush=True)
     return out
 

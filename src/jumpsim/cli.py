@@ -112,7 +112,8 @@ def cmd_optimize(args) -> int:
         res = optimize(squat_percent=args.squat, height_percent=args.height, optimizer=args.optimizer,
                        seed=args.seed, budget=args.budget, out=args.out, progress=not args.no_progress,
                        nthread=args.threads, max_height_m=args.max_height, timing=args.timing,
-                       effort=args.effort, x0=x0, x0_label=Path(args.start).name if args.start is not None else None)
+                       effort=args.effort, x0=x0, x0_label=Path(args.start).name if args.start is not None else None,
+                       restarts=not args.no_restarts)
     except ValueError as err:  # out-of-range inputs, an unwritable --out, a checkpoint of another problem
         raise UsageError(str(err)) from err
     except KeyboardInterrupt:
@@ -206,6 +207,9 @@ def parser() -> argparse.ArgumentParser:
                         "maximal pattern of the nearest squat; for a target height: the maximal pattern, with "
                         "--timing free its magnitudes scaled); with --timing maximal, the pattern whose "
                         "timing is kept")
+    o.add_argument("--no-restarts", action="store_true",
+                   help="CMA-ES, maximal jump: one run, never restarted from the start when it stalls "
+                        "(as the shipped patterns were found)")
     o.add_argument("--threads", type=int, default=None, help="simulation threads (default: all cores)")
     o.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     o.set_defaults(run=cmd_optimize)

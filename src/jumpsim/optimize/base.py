@@ -20,6 +20,7 @@ class OptimizerResult:
     evaluations: int
     history: list[dict] = field(default_factory=list)  # per iteration: evaluations, best_score, elapsed_s
     stop: str = ""                # why it stopped
+    restarts: list[int] = field(default_factory=list)  # evaluations at which a new run began (CMA-ES)
 
 
 def check_budget(budget) -> int:
@@ -101,6 +102,7 @@ class Tracker:
             self.checkpointer.flush()
         self.bar.close()
 
-    def finish(self, stop: str) -> OptimizerResult:
+    def finish(self, stop: str, restarts: list[int] | None = None) -> OptimizerResult:
         self.bar.close()
-        return OptimizerResult(self.best_x.copy(), self.best_f, self.evaluations, list(self.history), stop)
+        return OptimizerResult(self.best_x.copy(), self.best_f, self.evaluations, list(self.history), stop,
+                               list(restarts or []))

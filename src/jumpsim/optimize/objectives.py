@@ -134,6 +134,7 @@ class JumpObjective:
     """Base: simulates a population of points of `space` (default: 39-vectors) from one start and
     scores each trajectory."""
     name = "jump"
+    restart_stall: tuple[int, float] | None = None  # CMA-ES's `stall` (cmaes.py) on this objective
 
     def __init__(self, start, duration: float = DEFAULT_DURATION_S, model: mujoco.MjModel | None = None,
                  nthread: int | None = None, space: FullSpace | MotorProgram = FULL):
@@ -176,6 +177,10 @@ class MaxHeight(JumpObjective):
     UNSTABLE_SCORE_MAX (+1), worse than any simulated pattern (apex > 0.5 m, penalty <= 1 m)."""
     name = "max_height"
     window_s: float | None = None  # the first simulation window of the next population
+    # CMA-ES restarts a run whose best apex rose less than 1 mm in its last 2000 simulations: on the
+    # naive start the runs that reached 99% of the best known apex rose faster until they did
+    # (bench/optimize.py, README "Benchmark"); the 2 of 8 that stalled rose less from 7300-8200 on
+    restart_stall = (2000, 0.001)
 
     def simulate(self, patterns):
         """Up to take-off only: the score needs no more, and a simulation that goes unstable later (in

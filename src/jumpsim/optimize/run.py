@@ -160,7 +160,7 @@ def _read_stage(path: Path, expect: dict) -> Pattern | None:
 
 
 def _maximal_pattern(squat, optimizer, seed, budget, out, progress, nthread, duration, popsize, directions,
-                     checkpoint_every) -> Pattern:
+                     checkpoint_every, restarts) -> Pattern:
     """The maximal jump's pattern from the squat: shipped, else an earlier run's stage file, else optimized."""
     pattern = _shipped_max_pattern(squat)
     if pattern is not None:
@@ -171,7 +171,8 @@ def _maximal_pattern(squat, optimizer, seed, budget, out, progress, nthread, dur
         pattern = _read_stage(stage, expect)
     if pattern is None:
         pattern = optimize(squat, 100.0, optimizer, seed, budget, stage, progress, nthread, duration=duration,
-                           popsize=popsize, directions=directions, checkpoint_every=checkpoint_every).pattern
+                           popsize=popsize, directions=directions, checkpoint_every=checkpoint_every,
+                           restarts=restarts).pattern
     return pattern
 
 
@@ -180,7 +181,7 @@ def optimize(squat_percent: float = 100.0, height_percent: float = 100.0, optimi
              progress: bool = True, nthread: int | None = None, max_height_m: float | None = None, *,
              timing: str = DEFAULT_TIMING, effort: str = DEFAULT_EFFORT, duration: float = DEFAULT_DURATION_S,
              popsize: int | None = None, directions: int = 1, checkpoint_every: int = DEFAULT_CHECKPOINT_EVERY,
-             x0: Pattern | None = None, x0_label: str | None = None) -> OptimizationResult:
+             x0: Pattern | None = None, x0_label: str | None = None, restarts: bool = True) -> OptimizationResult:
     """Optimal pattern from a `squat_percent` start (80..130) for a jump of `height_percent` (50..100) of
     the maximal one; `max_height_m` = the maximal flight height (m) from that start, if known.
     `timing` (target heights only): "maximal" searches the two amplitude gains of the maximal pattern's
@@ -188,7 +189,8 @@ def optimize(squat_percent: float = 100.0, height_percent: float = 100.0, optimi
     parameters; `effort` (target heights only) weights the squared activations by F_max ("force") or
     by muscle volume ("volume", objectives.TargetHeight). `budget` = simulations (default
     DEFAULT_BUDGET); `nthread` = simulation threads (None: all cores); `popsize` (CMA) and
-    `directions` (Bremermann) tune the optimizers. `x0` overrides the start: of a maximal search
+    `directions` (Bremermann) tune the optimizers; `restarts` lets CMA-ES restart a stalled maximal-jump
+    search (MaxHeight.restart_stall; False: one run, as the shipped patterns were found). `x0` overrides the start: of a maximal search
     (default: the shipped maximal pattern of the nearest squat, else NAIVE_START), of a "free" search
     (default: the maximal pattern, magnitudes x height_percent/100), or the program of a
     "maximal"-timing search (default: the maximal pattern; both gains start at height_percent/100);
@@ -208,7 +210,7 @@ def optimize(squat_percent: float = 100.0, height_percent: float = 100.0, optimi
         max_pattern = None
         if max_height_m is None or (timing == "maximal" and x0 is None):
             max_pattern = _maximal_pattern(squat, optimizer, seed, budget, out, progress, nthread, duration,
-                                           popsize, directions, checkpoint_every)
+                                           popsize, directions, checkpoint_every, restarts)
         if max_height_m is None:
             traj = simulate_robust([max_pattern], start, duration, model, 0)[0]
             if traj is None:
@@ -233,10 +235,13 @@ def optimize(squat_percent: float = 100.0, height_percent: float = 100.0, optimi
         target = objective.target
 
     space = objective.space
+    stall = objective.restart_stall if restarts and optimizer == "cma" else None
     key = {"objective": objective.name, "squat_percent": squat, "height_percent": height,
            "target_flight_height_m": target, "optimizer": optimizer, "seed": seed, "duration": duration,
            "popsize": popsize, "directions": directions, "space": space.name, "x0": x_start.tolist(),
            "version": jumpsim.__version__}
+    if stall is not None:
+        key["stall"] = list(stall)
     if target is not None:
         key["effort"] = effort
     if isinstance(space, MotorProgram):
@@ -245,7 +250,7 @@ def optimize(squat_percent: float = 100.0, height_percent: float = 100.0, optimi
     lower, upper = space.bounds()
     common = dict(checkpointer=checkpointer, progress=progress, describe=objective.describe)
     if optimizer == "cma":
-        res = minimize_cma(objective, x_start, lower, upper, budget, seed, popsize=popsize, **common)
+        res = minimize_cma(objective, x_start, lower, upper, budget, seed, popsize=popsize, stall=stall, **common)
     else:
         res = minimize_bremermann(objective, x_start, lower, upper, budget, seed, directions=directions, **common)
 
@@ -260,6 +265,8 @@ def optimize(squat_percent: float = 100.0, height_percent: float = 100.0, optimi
                   "optimizer": optimizer, "seed": seed, "evaluations": res.evaluations,
                   "start": start_label, "flight_height_m": summary["flight_height_m"],
                   "version": jumpsim.__version__}
+    if stall is not None:
+        provenance["restarts"] = res.restarts  # evaluations at which a new run began
     if target is not None:
         provenance.update(target_flight_height_m=target, timing=timing, effort=effort, **space.describe(res.x))
     name = {"cma": "CMA-ES", "bremermann": "Bremermann's method"}[optimizer]
@@ -271,7 +278,8 @@ def optimize(squat_percent: float = 100.0, height_percent: float = 100.0, optimi
         if isinstance(space, MotorProgram):
             what += ", the maximal pattern's timing with amplitudes x " + ", ".join(
                 f"{g:.3f} ({group})" for group, g in provenance["gains"].items())
-    description = f"{what}: {name}, seed {seed}, {res.evaluations} simulations of {duration:g} s."
+    restarted = f", restarted after {', '.join(map(str, res.restarts))}" if res.restarts else ""
+    description = f"{what}: {name}, seed {seed}, {res.evaluations} simulations of {duration:g} s{restarted}."
     result = OptimizationResult(best, summary, res.f, res.evaluations, res.history, provenance, target, effort_s,
                                 res.stop, str(out) if out is not None else None, description)
     if out is not None:
