@@ -1,7 +1,7 @@
 """Benchmark of the jump optimizers (issue 3): from the typical squat (100%), maximal jump, on all cores.
 
     python bench/optimize.py [--budget N] [--optimizers cma,bremermann] [--seed S] [--nthread T]
-                             [--reference-apex M] [--throughput] [--no-restarts]
+                             [--reference-apex M] [--throughput] [--no-restarts] [--directions K]
 
 Prints one JSON line per optimizer: the evaluations and wall seconds (optimizer time, after the start
 posture is solved) to reach 99% of the best known maximal apex height (the objective's score: the
@@ -74,6 +74,8 @@ def main(argv=None) -> int:
     ap.add_argument("--throughput", action="store_true", help="first print the batch simulation rate")
     ap.add_argument("--progress", action="store_true", help="show progress bars on stderr")
     ap.add_argument("--no-restarts", action="store_true", help="CMA-ES without its restarts of a stalled run")
+    ap.add_argument("--directions", type=int, default=1,
+                    help="Bremermann: line searches per iteration (default 1, the method as described)")
     args = ap.parse_args(argv)
 
     from jumpsim.optimize import optimize
@@ -87,7 +89,7 @@ def main(argv=None) -> int:
         t = time.perf_counter()
         res = optimize(optimizer=name, seed=args.seed, budget=args.budget, progress=args.progress,
                        nthread=args.nthread, x0=naive_start(), x0_label="naive squat jump",
-                       restarts=not args.no_restarts)
+                       restarts=not args.no_restarts, directions=args.directions)
         runs.append((name, res, time.perf_counter() - t))
     reference, source = args.reference_apex, "--reference-apex"
     if reference is None:
@@ -99,7 +101,8 @@ def main(argv=None) -> int:
         reached = next((h for h in res.history if -h["best_score"] >= 0.99 * reference), None)
         opt_wall = res.history[-1]["elapsed_s"]
         print(json.dumps({
-            "optimizer": name, "seed": args.seed, "budget": args.budget, "nthread": args.nthread or os.cpu_count(),
+            "optimizer": name, "seed": args.seed, **({"directions": args.directions} if name == "bremermann" else {}),
+            "budget": args.budget, "nthread": args.nthread or os.cpu_count(),
             "reference_apex_m": round(reference, 5), "reference": source,
             "evaluations_to_99pct": reached["evaluations"] if reached else None,
             "seconds_to_99pct": reached["elapsed_s"] if reached else None,

@@ -25,9 +25,8 @@ The 39-parameter search has many local optima, so one run from one start is not 
 After a revision of the model, `--warm DIR` continues from the optima of the model before it: steps
 1 and 2 are replaced by one run per squat from DIR's maximal pattern of that squat (first seed),
 so the new optima inherit the search effort of the old ones; steps 3 and 5 follow as above, and of
-step 4 only the dips (the ends' looks came with the old optima; a dip is a local optimum they did not
-escape). DIR's
-name goes into the procedure: name it after the commit its patterns come from.
+step 4 only the dips (the ends' looks came with the old optima; a dip is a local optimum they did
+not escape). DIR's name goes into the procedure: name it after the commit its patterns come from.
 Every run is a `jumpsim.optimize.optimize` call with a pattern file in --work (checkpointed: an
 interrupted run resumes; a finished one is not run again); the winners are written to --data
 (atomically) with their provenance plus this procedure, and the typical squat's maximal jump also

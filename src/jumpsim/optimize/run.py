@@ -190,8 +190,9 @@ def optimize(squat_percent: float = 100.0, height_percent: float = 100.0, optimi
     by muscle volume ("volume", objectives.TargetHeight). `budget` = simulations (default
     DEFAULT_BUDGET); `nthread` = simulation threads (None: all cores); `popsize` (CMA) and
     `directions` (Bremermann) tune the optimizers; `restarts` lets CMA-ES restart a stalled maximal-jump
-    search (MaxHeight.restart_stall; False: one run, as the shipped patterns were found). `x0` overrides the start: of a maximal search
-    (default: the shipped maximal pattern of the nearest squat, else NAIVE_START), of a "free" search
+    search (MaxHeight.restart_stall; False: one run, as the shipped patterns were found). `x0`
+    overrides the start: of a maximal search (default: the shipped maximal pattern of the nearest
+    squat, else NAIVE_START), of a "free" search
     (default: the maximal pattern, magnitudes x height_percent/100), or the program of a
     "maximal"-timing search (default: the maximal pattern; both gains start at height_percent/100);
     `x0_label` names it in the provenance."""
