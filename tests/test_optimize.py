@@ -227,9 +227,9 @@ def test_checkpoint_resume_gives_the_uninterrupted_result(tmp_path, monkeypatch)
     original = MaxHeight.evaluate
     calls = []
 
-    def interrupted(self, X):
+    def interrupted(self, X):  # the first call scores the shipped patterns to choose the start
         calls.append(1)
-        if len(calls) == 4:
+        if len(calls) == 5:
             raise KeyboardInterrupt
         return original(self, X)
 
@@ -511,22 +511,36 @@ def test_target_height_run_writes_pattern_with_provenance(tmp_path):
     Pattern.from_dict(doc)
 
 
-@pytest.mark.parametrize("squat, nearest", [(95, 100), (87, 90), (126, 130), (100, 100), (80, 80)])
-def test_maximal_search_starts_from_the_nearest_shipped_squat(squat, nearest):
-    from jumpsim.optimize.run import _default_max_start, shipped_max_squats
+def shipped_scores(squat: float, duration: float) -> dict[str, float]:
+    """The maximal-jump score of every shipped maximal pattern from the squat, by file name."""
+    from jumpsim.optimize.run import shipped_max_pattern_name, shipped_max_squats
+    from jumpsim.pose import start_state
+    obj = MaxHeight(start_state(squat), duration=duration)
+    names = [shipped_max_pattern_name(s) for s in shipped_max_squats()]
+    patterns = [Pattern.from_json(resources.files("jumpsim.data").joinpath(n).read_text()) for n in names]
+    return dict(zip(names, obj(np.array([p.vector() for p in patterns]))))
+
+
+@pytest.mark.parametrize("squat", [80, 87, 95, 100, 126, 130])
+def test_maximal_search_starts_from_the_shipped_pattern_that_scores_best_from_the_squat(squat):
+    from jumpsim.optimize.run import _default_max_start, shipped_max_pattern_name, shipped_max_squats
+    from jumpsim.pose import start_state
     assert shipped_max_squats() == [80, 90, 100, 110, 120, 130]
-    pattern, label = _default_max_start(squat)
-    assert label == f"max_height_squat{nearest}.json"
+    from jumpsim.simulate import DEFAULT_DURATION_S  # whole jumps: the 130% one pushes off for 0.49 s
+    pattern, label = _default_max_start(squat, MaxHeight(start_state(squat)))
+    scores = shipped_scores(squat, DEFAULT_DURATION_S)
+    assert scores[label] == min(scores.values())
+    if squat in shipped_max_squats():  # each shipped pattern is the best of them at its own squat
+        assert label == shipped_max_pattern_name(squat)
     assert np.array_equal(pattern.vector(), Pattern.from_json(resources.files("jumpsim.data").joinpath(label)
                                                               .read_text()).vector())
 
 
-def test_maximal_search_from_an_unshipped_squat_is_at_least_its_nearest_shipped_jump():
-    from jumpsim.pose import start_state
+def test_maximal_search_from_an_unshipped_squat_is_at_least_its_best_shipped_jump():
     res = optimize(squat_percent=95, optimizer="cma", seed=0, budget=13, **FAST)
-    assert res.provenance["start"] == "max_height_squat100.json"
-    nearest = Pattern.from_json(resources.files("jumpsim.data").joinpath("max_height_squat100.json").read_text())
-    assert res.score <= MaxHeight(start_state(95), duration=SHORT)(nearest.vector()[None])[0]
+    scores = shipped_scores(95, SHORT)
+    assert res.provenance["start"] == min(scores, key=scores.get)
+    assert res.score <= min(scores.values())
 
 
 def test_motor_program_keeps_the_timing_and_scales_each_class(start):

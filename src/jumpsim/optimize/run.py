@@ -134,17 +134,20 @@ def shipped_max_squats() -> list[float]:
                   if n.startswith(MAX_PATTERN_PREFIX) and n.endswith(".json"))
 
 
-def _default_max_start(squat: float) -> tuple[Pattern, str]:
-    """The start of a maximal-jump search: the shipped maximal pattern of the nearest squat (the one
-    nearer the typical squat on a tie), as the shipped patterns were found by continuation in the
-    squat; the naive squat jump if none is shipped. Measured: from the 95% squat the 100% pattern
-    flies 0.357 m as it is, the naive start after 2000 simulations 0.309 m."""
-    squats = shipped_max_squats()
-    near = min(squats, key=lambda s: (abs(s - squat), abs(s - 100.0))) if squats else None
-    pattern = _shipped_max_pattern(near) if near is not None else None
-    if pattern is None:
+def _default_max_start(squat: float, objective: MaxHeight) -> tuple[Pattern, str]:
+    """The start of a maximal-jump search: of the shipped maximal patterns, the one that scores best
+    from this squat (one batch of simulations; on a tie the nearest squat's, then the one nearer the
+    typical squat); the naive squat jump if none is shipped. The nearest squat's pattern alone can be
+    a poor start: from the 95% squat the 100% pattern flies 0.348 m but takes off with the hip at
+    31 deg (score 1.130 m), the 90% pattern flies 0.352 m within 2.1 units of the form limits (score
+    1.386 m), and 2000 simulations from the 100% pattern reached only 1.363 m."""
+    shipped = [(s, p) for s in shipped_max_squats() if (p := _shipped_max_pattern(s)) is not None]
+    if not shipped:
         return naive_start(), "naive squat jump"
-    return pattern, shipped_max_pattern_name(near)
+    squats, patterns = zip(*shipped)
+    scores = objective(np.array([p.vector() for p in patterns]))
+    best = min(range(len(squats)), key=lambda i: (scores[i], abs(squats[i] - squat), abs(squats[i] - 100.0)))
+    return patterns[best], shipped_max_pattern_name(squats[best])
 
 
 def _read_stage(path: Path, expect: dict) -> Pattern | None:
@@ -191,8 +194,8 @@ def optimize(squat_percent: float = 100.0, height_percent: float = 100.0, optimi
     DEFAULT_BUDGET); `nthread` = simulation threads (None: all cores); `popsize` (CMA) and
     `directions` (Bremermann) tune the optimizers; `restarts` lets CMA-ES restart a stalled maximal-jump
     search (MaxHeight.restart_stall; False: one run, as the shipped patterns were found). `x0`
-    overrides the start: of a maximal search (default: the shipped maximal pattern of the nearest
-    squat, else NAIVE_START), of a "free" search
+    overrides the start: of a maximal search (default: the shipped maximal pattern that scores best
+    from this squat, else NAIVE_START), of a "free" search
     (default: the maximal pattern, magnitudes x height_percent/100), or the program of a
     "maximal"-timing search (default: the maximal pattern; both gains start at height_percent/100);
     `x0_label` names it in the provenance."""
@@ -205,7 +208,7 @@ def optimize(squat_percent: float = 100.0, height_percent: float = 100.0, optimi
     given = x0_label or "given pattern"
     if height >= 100.0:
         objective = MaxHeight(start, **kwargs)
-        base, start_label = (x0, given) if x0 is not None else _default_max_start(squat)
+        base, start_label = (x0, given) if x0 is not None else _default_max_start(squat, objective)
         x_start = base.vector()
     else:
         max_pattern = None
