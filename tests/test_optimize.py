@@ -511,34 +511,42 @@ def test_target_height_run_writes_pattern_with_provenance(tmp_path):
     Pattern.from_dict(doc)
 
 
-def shipped_scores(squat: float, duration: float) -> dict[str, float]:
-    """The maximal-jump score of every shipped maximal pattern from the squat, by file name."""
-    from jumpsim.optimize.run import shipped_max_pattern_name, shipped_max_squats
+def start_candidate_scores(squat: float, duration: float) -> dict[str, float]:
+    """The maximal-jump score from the squat of every shipped maximal pattern and of the blends of
+    the two shipped squats around it, by start label."""
+    from jumpsim.optimize.run import BLEND_WEIGHTS, shipped_max_pattern_name, shipped_max_squats
     from jumpsim.pose import start_state
-    obj = MaxHeight(start_state(squat), duration=duration)
-    names = [shipped_max_pattern_name(s) for s in shipped_max_squats()]
-    patterns = [Pattern.from_json(resources.files("jumpsim.data").joinpath(n).read_text()) for n in names]
-    return dict(zip(names, obj(np.array([p.vector() for p in patterns]))))
+    vectors = {shipped_max_pattern_name(s): Pattern.from_json(resources.files("jumpsim.data").joinpath(
+        shipped_max_pattern_name(s)).read_text()).vector() for s in shipped_max_squats()}
+    lower = [s for s in shipped_max_squats() if s < squat]
+    upper = [s for s in shipped_max_squats() if s > squat]
+    if lower and upper:
+        a, b = shipped_max_pattern_name(lower[-1]), shipped_max_pattern_name(upper[0])
+        for w in BLEND_WEIGHTS:
+            vectors[f"{1 - w:g} x {a} + {w:g} x {b}"] = (1 - w) * vectors[a] + w * vectors[b]
+    scores = MaxHeight(start_state(squat), duration=duration)(np.array(list(vectors.values())))
+    return dict(zip(vectors, scores))
 
 
 @pytest.mark.parametrize("squat", [80, 87, 95, 100, 126, 130])
-def test_maximal_search_starts_from_the_shipped_pattern_that_scores_best_from_the_squat(squat):
+def test_maximal_search_starts_from_the_best_scoring_shipped_pattern_or_blend(squat):
     from jumpsim.optimize.run import _default_max_start, shipped_max_pattern_name, shipped_max_squats
     from jumpsim.pose import start_state
-    assert shipped_max_squats() == [80, 90, 100, 110, 120, 130]
     from jumpsim.simulate import DEFAULT_DURATION_S  # whole jumps: the 130% one pushes off for 0.49 s
+    assert shipped_max_squats() == [80, 90, 100, 110, 120, 130]
     pattern, label = _default_max_start(squat, MaxHeight(start_state(squat)))
-    scores = shipped_scores(squat, DEFAULT_DURATION_S)
+    scores = start_candidate_scores(squat, DEFAULT_DURATION_S)
     assert scores[label] == min(scores.values())
     if squat in shipped_max_squats():  # each shipped pattern is the best of them at its own squat
         assert label == shipped_max_pattern_name(squat)
-    assert np.array_equal(pattern.vector(), Pattern.from_json(resources.files("jumpsim.data").joinpath(label)
-                                                              .read_text()).vector())
+    if squat == 95:  # the even blend of the 90% and 100% patterns beats both (README)
+        assert label == "0.5 x max_height_squat90.json + 0.5 x max_height_squat100.json"
+    assert MaxHeight(start_state(squat))(pattern.vector()[None])[0] == scores[label]
 
 
-def test_maximal_search_from_an_unshipped_squat_is_at_least_its_best_shipped_jump():
+def test_maximal_search_from_an_unshipped_squat_is_at_least_its_best_start():
     res = optimize(squat_percent=95, optimizer="cma", seed=0, budget=13, **FAST)
-    scores = shipped_scores(95, SHORT)
+    scores = start_candidate_scores(95, SHORT)
     assert res.provenance["start"] == min(scores, key=scores.get)
     assert res.score <= min(scores.values())
 

@@ -134,20 +134,33 @@ def shipped_max_squats() -> list[float]:
                   if n.startswith(MAX_PATTERN_PREFIX) and n.endswith(".json"))
 
 
+BLEND_WEIGHTS = (0.25, 0.5, 0.75)  # of the upper bracketing squat's pattern in a start candidate
+
+
 def _default_max_start(squat: float, objective: MaxHeight) -> tuple[Pattern, str]:
-    """The start of a maximal-jump search: of the shipped maximal patterns, the one that scores best
-    from this squat (one batch of simulations; on a tie the nearest squat's, then the one nearer the
-    typical squat); the naive squat jump if none is shipped. The nearest squat's pattern alone can be
-    a poor start: from the 95% squat the 100% pattern flies 0.348 m but takes off with the hip at
-    31 deg (score 1.130 m), the 90% pattern flies 0.352 m within 2.1 units of the form limits (score
-    1.386 m), and 2000 simulations from the 100% pattern reached only 1.363 m."""
+    """The start of a maximal-jump search: the best-scoring from this squat (one batch of
+    simulations; on a tie the first) of the shipped maximal patterns, nearest squat first, and,
+    between two shipped squats, of blends of their two patterns (each parameter (1 - w) x the lower
+    one's + w x the upper one's, w in BLEND_WEIGHTS); the naive squat jump if none is shipped.
+    The nearest squat's pattern alone can be a poor start, and a blend a good one: from the 95%
+    squat the 100% pattern flies 0.348 m but takes off with the hip at 31 deg (score 1.130 m), the
+    90% pattern is 2.1 deg beyond the flight-rotation limit (score 1.386 m), and their even blend
+    scores 1.479 m, more than either scores from its own squat (1.466 and 1.469 m)."""
     shipped = [(s, p) for s in shipped_max_squats() if (p := _shipped_max_pattern(s)) is not None]
     if not shipped:
         return naive_start(), "naive squat jump"
-    squats, patterns = zip(*shipped)
-    scores = objective(np.array([p.vector() for p in patterns]))
-    best = min(range(len(squats)), key=lambda i: (scores[i], abs(squats[i] - squat), abs(squats[i] - 100.0)))
-    return patterns[best], shipped_max_pattern_name(squats[best])
+    shipped.sort(key=lambda sp: (abs(sp[0] - squat), abs(sp[0] - 100.0)))
+    candidates = [(p.vector(), shipped_max_pattern_name(s)) for s, p in shipped]
+    below = max((sp for sp in shipped if sp[0] < squat), default=None, key=lambda sp: sp[0])
+    above = min((sp for sp in shipped if sp[0] > squat), default=None, key=lambda sp: sp[0])
+    if below is not None and above is not None:
+        (s0, p0), (s1, p1) = below, above
+        candidates += [((1 - w) * p0.vector() + w * p1.vector(),
+                        f"{1 - w:g} x {shipped_max_pattern_name(s0)} + {w:g} x {shipped_max_pattern_name(s1)}")
+                       for w in BLEND_WEIGHTS]
+    scores = objective(np.array([x for x, _ in candidates]))
+    x, label = candidates[int(np.argmin(scores))]  # argmin: the first of equal scores
+    return Pattern.from_vector(x), label
 
 
 def _read_stage(path: Path, expect: dict) -> Pattern | None:
