@@ -66,7 +66,8 @@ def shipped_reference() -> tuple[float | None, str]:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--budget", type=int, default=3000, help="simulations per optimizer (default 3000)")
+    # the goal is CMA-ES at 99% within 3 minutes on 2 cores: about 18000 simulations at 100/s
+    ap.add_argument("--budget", type=int, default=18000, help="simulations per optimizer (default 18000)")
     ap.add_argument("--optimizers", default="cma,bremermann")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--nthread", type=int, default=None, help="simulation threads (default: all cores)")
