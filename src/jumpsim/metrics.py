@@ -22,6 +22,7 @@ studies: proximal to distal in people, REFERENCE.md section 6).
 from __future__ import annotations
 
 import math
+import threading
 from dataclasses import asdict, dataclass
 
 import mujoco
@@ -157,16 +158,28 @@ def flight_rotation_deg(traj: Trajectory) -> float:
     if vz <= 0.0:
         return 0.0
     model = build()
-    data = mujoco.MjData(model)
+    data = _kinematics_data(model)
     data.qpos[:] = traj.qpos[k]
     data.qvel[:] = traj.qvel[k]
-    mujoco.mj_forward(model, data)
-    mujoco.mj_subtreeVel(model, data)
+    for stage in (mujoco.mj_kinematics, mujoco.mj_comPos, mujoco.mj_comVel, mujoco.mj_subtreeVel):
+        stage(model, data)  # positions and velocities only: no forces needed
     r = data.xipos[1:] - data.subtree_com[0]
-    inertia = sum((rot.reshape(3, 3) @ np.diag(i) @ rot.reshape(3, 3).T)[1, 1]
-                  for rot, i in zip(data.ximat[1:], model.body_inertia[1:]))
+    # each body's inertia about the lateral axis through its centre: (R diag(I) R^T)_yy = sum_k R_yk^2 I_k
+    inertia = float((data.ximat[1:, 3:6] ** 2 * model.body_inertia[1:]).sum())
     inertia += float(model.body_mass[1:] @ (r[:, 0] ** 2 + r[:, 2] ** 2))
     return math.degrees(abs(data.subtree_angmom[0, 1]) / inertia * 2.0 * vz / traj.gravity)
+
+
+_scratch = threading.local()
+
+
+def _kinematics_data(model: mujoco.MjModel) -> mujoco.MjData:
+    """A scratch MjData per model and thread for kinematic evaluations (allocating one took 0.5 ms,
+    ten times the evaluation)."""
+    datas = _scratch.__dict__.setdefault("datas", {})
+    if model not in datas:
+        datas[model] = mujoco.MjData(model)
+    return datas[model]
 
 
 def range_excess_deg(traj: Trajectory, model: mujoco.MjModel | None = None) -> dict[str, float]:
