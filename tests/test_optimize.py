@@ -12,7 +12,7 @@ from jumpsim.optimize import (CheckpointError, MaxHeight, TargetHeight, minimize
 from jumpsim.optimize import objectives as objectives_module
 from jumpsim.optimize.bremermann import quartic_coefficients, stationary_points
 from jumpsim.optimize.checkpoint import Checkpointer, checkpoint_path
-from jumpsim.optimize.cmaes import check_stall, stalled
+from jumpsim.optimize.cmaes import DEFAULT_SIGMA0, REFINE_SIGMA0, check_stall, stalled
 from jumpsim.optimize.objectives import (FORM_APEX_M_PER_UNIT, FORM_LIMITS, FORM_MISS_M_PER_UNIT, HIP_LEAD_S,
                                          MAXIMAL_FORM_LIMITS, PENALTY_PER_M, SEARCH_TOLERANCE_M,
                                          TAKEOFF_WINDOW_MARGIN_S, TOLERANCE_M, UNSTABLE_SCORE_MAX, form_excess,
@@ -206,7 +206,8 @@ def test_optimizers_improve_the_apex_height(optimizer):
     assert res.provenance == {"objective": "max_height", "squat_percent": 100.0, "height_percent": 100.0,
                               "optimizer": optimizer, "seed": 0, "evaluations": res.evaluations,
                               "start": "weak", "flight_height_m": res.metrics["flight_height_m"],
-                              "version": res.provenance["version"]} | ({"restarts": []} if optimizer == "cma" else {})
+                              "version": res.provenance["version"]} | (
+                                  {"restarts": [], "sigma0": DEFAULT_SIGMA0} if optimizer == "cma" else {})
     lo, hi = Pattern.bounds()
     v = res.pattern.vector()
     assert (v >= lo).all() and (v <= hi).all()
@@ -549,6 +550,18 @@ def test_maximal_search_from_an_unshipped_squat_is_at_least_its_best_start():
     scores = start_candidate_scores(95, SHORT)
     assert res.provenance["start"] == min(scores, key=scores.get)
     assert res.score <= min(scores.values())
+    assert res.provenance["sigma0"] == REFINE_SIGMA0  # it refines a good jump
+
+
+def test_cma_steps_small_only_from_a_good_default_start(monkeypatch):
+    from jumpsim.optimize import run as run_module
+    given = optimize(squat_percent=95, optimizer="cma", seed=0, budget=13, x0=weak_start(), **FAST)
+    assert given.provenance["sigma0"] == DEFAULT_SIGMA0  # a given start may be anything
+    monkeypatch.setattr(run_module, "_shipped_max_pattern", lambda squat: None)  # as if none were shipped
+    naive = optimize(squat_percent=95, optimizer="cma", seed=0, budget=13, **FAST)
+    assert naive.provenance["start"] == "naive squat jump" and naive.provenance["sigma0"] == DEFAULT_SIGMA0
+    bremermann = optimize(squat_percent=95, optimizer="bremermann", seed=0, budget=13, **FAST)
+    assert "sigma0" not in bremermann.provenance
 
 
 def test_motor_program_keeps_the_timing_and_scales_each_class(start):

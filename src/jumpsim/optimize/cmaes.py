@@ -27,6 +27,11 @@ from jumpsim.optimize.base import OptimizerResult, Tracker, check_budget, check_
 from jumpsim.optimize.checkpoint import Checkpointer
 
 DEFAULT_SIGMA0 = 0.15  # in normalised coordinates (a fraction of each parameter's range)
+# From a start that is already a good jump (a shipped optimum or a blend of two) a step of 0.15
+# leaves its basin: 2000 simulations from the 95%, 85% and 105% squats' blend starts (apex 1.4787,
+# 1.4263, 1.4396 m) found nothing better, while 0.05 reached 1.4857, 1.4677, 1.4396 and 0.02
+# reached 1.4869, 1.4709, 1.4407 m.
+REFINE_SIGMA0 = 0.02
 
 
 class SeededRandn:

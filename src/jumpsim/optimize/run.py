@@ -34,7 +34,7 @@ from jumpsim.model import build
 from jumpsim.optimize.base import check_budget, check_seed
 from jumpsim.optimize.bremermann import minimize_bremermann
 from jumpsim.optimize.checkpoint import Checkpointer, atomic_write_json, checkpoint_path
-from jumpsim.optimize.cmaes import minimize_cma
+from jumpsim.optimize.cmaes import DEFAULT_SIGMA0, REFINE_SIGMA0, minimize_cma
 from jumpsim.optimize.objectives import DEFAULT_EFFORT, MaxHeight, TargetHeight, check_effort, simulate_robust
 from jumpsim.optimize.space import FULL, MotorProgram
 from jumpsim.checks import number_in
@@ -117,6 +117,9 @@ def _validate(squat_percent, height_percent, optimizer, seed, budget, out, nthre
     return squat, height, seed, budget, max_height_m, duration
 
 
+NAIVE_LABEL = "naive squat jump"
+
+
 def naive_start() -> Pattern:
     return Pattern.from_dict({"muscles": {g: dict(zip(("onset_s", "offset_s", "magnitude"), v))
                                           for g, v in NAIVE_START.items()}})
@@ -148,7 +151,7 @@ def _default_max_start(squat: float, objective: MaxHeight) -> tuple[Pattern, str
     scores 1.479 m, more than either scores from its own squat (1.466 and 1.469 m)."""
     shipped = [(s, p) for s in shipped_max_squats() if (p := _shipped_max_pattern(s)) is not None]
     if not shipped:
-        return naive_start(), "naive squat jump"
+        return naive_start(), NAIVE_LABEL
     shipped.sort(key=lambda sp: (abs(sp[0] - squat), abs(sp[0] - 100.0)))
     candidates = [(p.vector(), shipped_max_pattern_name(s)) for s, p in shipped]
     below = max((sp for sp in shipped if sp[0] < squat), default=None, key=lambda sp: sp[0])
@@ -219,10 +222,13 @@ def optimize(squat_percent: float = 100.0, height_percent: float = 100.0, optimi
     kwargs = dict(duration=duration, model=model, nthread=nthread)
     target = None
     given = x0_label or "given pattern"
+    sigma0 = DEFAULT_SIGMA0
     if height >= 100.0:
         objective = MaxHeight(start, **kwargs)
         base, start_label = (x0, given) if x0 is not None else _default_max_start(squat, objective)
         x_start = base.vector()
+        if x0 is None and start_label != NAIVE_LABEL:
+            sigma0 = REFINE_SIGMA0  # refining a good jump (cmaes.REFINE_SIGMA0)
     else:
         max_pattern = None
         if max_height_m is None or (timing == "maximal" and x0 is None):
@@ -257,6 +263,8 @@ def optimize(squat_percent: float = 100.0, height_percent: float = 100.0, optimi
            "target_flight_height_m": target, "optimizer": optimizer, "seed": seed, "duration": duration,
            "popsize": popsize, "directions": directions, "space": space.name, "x0": x_start.tolist(),
            "version": jumpsim.__version__}
+    if optimizer == "cma":
+        key["sigma0"] = sigma0
     if stall is not None:
         key["stall"] = list(stall)
     if target is not None:
@@ -267,7 +275,8 @@ def optimize(squat_percent: float = 100.0, height_percent: float = 100.0, optimi
     lower, upper = space.bounds()
     common = dict(checkpointer=checkpointer, progress=progress, describe=objective.describe)
     if optimizer == "cma":
-        res = minimize_cma(objective, x_start, lower, upper, budget, seed, popsize=popsize, stall=stall, **common)
+        res = minimize_cma(objective, x_start, lower, upper, budget, seed, popsize=popsize, sigma0=sigma0,
+                           stall=stall, **common)
     else:
         res = minimize_bremermann(objective, x_start, lower, upper, budget, seed, directions=directions, **common)
 
@@ -282,6 +291,8 @@ def optimize(squat_percent: float = 100.0, height_percent: float = 100.0, optimi
                   "optimizer": optimizer, "seed": seed, "evaluations": res.evaluations,
                   "start": start_label, "flight_height_m": summary["flight_height_m"],
                   "version": jumpsim.__version__}
+    if optimizer == "cma":
+        provenance["sigma0"] = sigma0  # CMA-ES's initial step, normalised (cmaes.py)
     if stall is not None:
         provenance["restarts"] = res.restarts  # evaluations at which a new run began
     if target is not None:
