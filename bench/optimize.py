@@ -80,7 +80,7 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
 
     from jumpsim.optimize import optimize
-    from jumpsim.optimize.run import naive_start
+    from jumpsim.optimize.run import NAIVE_LABEL, naive_start
     from jumpsim.pose import start_state
     start_state(100.0)  # solve (and cache) the start posture outside the timings
     if args.throughput:
@@ -89,7 +89,7 @@ def main(argv=None) -> int:
     for name in args.optimizers.split(","):
         t = time.perf_counter()
         res = optimize(optimizer=name, seed=args.seed, budget=args.budget, progress=args.progress,
-                       nthread=args.nthread, x0=naive_start(), x0_label="naive squat jump",
+                       nthread=args.nthread, x0=naive_start(), x0_label=NAIVE_LABEL,
                        restarts=not args.no_restarts, directions=args.directions)
         runs.append((name, res, time.perf_counter() - t))
     reference, source = args.reference_apex, "--reference-apex"

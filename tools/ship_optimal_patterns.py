@@ -41,14 +41,14 @@ from pathlib import Path
 from jumpsim.optimize import optimize
 from jumpsim.optimize.checkpoint import atomic_write_json
 from jumpsim.optimize.objectives import MaxHeight
-from jumpsim.optimize.run import naive_start, shipped_max_pattern_name
+from jumpsim.optimize.run import NAIVE_LABEL, naive_start, shipped_max_pattern_name
 from jumpsim.pattern import Pattern
 from jumpsim.pose import start_state
 
 SQUATS_INWARD_FIRST = ((90, 100), (80, 90), (110, 100), (120, 110), (130, 120))  # (squat, inner neighbour)
 SUBMAXIMAL_PERCENTS = (50, 75)
 IMPROVEMENT_M = 0.001  # apex gain (m) below which a sweep round counts as converged
-NAIVE = {"x0": naive_start(), "x0_label": "naive squat jump"}  # explicit: optimize's default is a shipped pattern
+NAIVE = {"x0": naive_start(), "x0_label": NAIVE_LABEL}  # explicit: optimize's default is a shipped pattern
 
 
 def run(work: Path, tag: str, **kwargs) -> Path:

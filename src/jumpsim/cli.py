@@ -204,9 +204,9 @@ def parser() -> argparse.ArgumentParser:
                         "(force, default) or by its volume, F_max x L_opt (volume)")
     o.add_argument("--start", default=None, metavar="PATTERN.json",
                    help="start the search from this pattern (default for a maximal jump: the shipped "
-                        "maximal pattern that scores best from this squat; for a target height: the maximal "
-                        "pattern, with --timing free its magnitudes scaled); with --timing maximal, the "
-                        "pattern whose timing is kept")
+                        "maximal pattern, or blend of the two around this squat, that scores best from it; "
+                        "for a target height: the maximal pattern, with --timing free its magnitudes "
+                        "scaled); with --timing maximal, the pattern whose timing is kept")
     o.add_argument("--no-restarts", action="store_true",
                    help="CMA-ES, maximal jump: one run, never restarted from the start when it stalls "
                         "(as the shipped patterns were found)")
