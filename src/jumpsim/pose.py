@@ -24,7 +24,7 @@ from scipy.optimize import brentq, least_squares, minimize
 
 from jumpsim import native
 from jumpsim.checks import number_in
-from jumpsim.model import GROUPS, LEG_DOFS, SIDES, build
+from jumpsim.model import GROUPS, LEG_DOFS, SIDES, body_outputs, body_weight_n, build
 from jumpsim.muscles import MuscleTable, both_legs, equilibrium_fiber_lengths, geometry
 
 TYPICAL_KNEE_FLEXION_DEG = 95.0  # Mitchell et al. 2017: squat-jump start 98.7 +- 11.2 deg
@@ -101,9 +101,7 @@ class _Posture:
         self.contacts = [i for i in range(model.nsite) if model.site(i).name.startswith("contact_")]
         bid = lambda n: mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, n)  # noqa: E731
         self.hat, self.thigh, self.shank, self.foot = (bid(n) for n in ("HAT", "thigh_r", "shank_r", "foot_r"))
-        self.weight = float(sum(model.body_mass)) * -model.opt.gravity[2]
-        out = model.sensor_adr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR, "body_outputs")]
-        self.grf_z = [out + 2, out + 8]
+        self.weight = body_weight_n(model)
         tilt = -knee_angle / 3.0
         # the posture: thigh flexion from the vertical, trunk lean, pelvis height, and the leg angles
         self.p = {"thigh": -knee_angle - tilt, "lean": tilt, "z": 1.0, "hip_adduction": 0.0,
@@ -131,11 +129,15 @@ class _Posture:
         d.qacc[:] = 0.0
         mujoco.mj_inverse(self.model, d)
 
+    def vertical_grf(self) -> float:
+        """Both feet's vertical ground reaction force (N) in the applied posture."""
+        return float(body_outputs(self.model, self.data.sensordata).grf[:, 2].sum())
+
     def carry_weight(self) -> None:
         """Pelvis height at which the contact springs carry the body weight."""
         def excess(z):
             self.apply(z=z)
-            return sum(self.data.sensordata[self.grf_z]) / self.weight - 1.0
+            return self.vertical_grf() / self.weight - 1.0
 
         self.apply(z=1.0)
         top = 1.0 - min(self.data.site_xpos[s, 2] for s in self.contacts) + 0.01
@@ -173,7 +175,7 @@ class _Posture:
         self.activation = x[n:]
         self.apply(**dict(zip(_SETTLING, x[:n])))
         d = self.data
-        fz = sum(d.sensordata[self.grf_z])
+        fz = self.vertical_grf()
         if fz <= 1e-9:
             return np.full(2 + len(_FOOT_DOFS) + len(_MUSCLE_DOFS), 50.0)
         f = d.qfrc_inverse

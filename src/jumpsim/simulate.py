@@ -19,7 +19,7 @@ import mujoco
 import numpy as np
 from mujoco import rollout
 
-from jumpsim.model import build, muscle_names
+from jumpsim.model import body_outputs, body_weight_n, build, muscle_names
 from jumpsim.pattern import Pattern
 from jumpsim.pose import StartState, typical_squat
 
@@ -140,16 +140,9 @@ def simulate_many(patterns: list[Pattern], start: StartState | None = None,
             for i, (state, sensor) in enumerate(runs)]
 
 
-def _grf_cop(model, sensor) -> np.ndarray:
-    """The plugin's per-foot GRF and centre of pressure, (n, 2, 6): left, right; force, then CoP."""
-    out = model.sensor("body_outputs").adr[0]
-    return sensor[:, out:out + 12].reshape(-1, 2, 6)
-
-
 def _until_takeoff(model, state, sensor):
     """A rollout cut after its first take-off sample (keeping at least 2 samples)."""
-    fz = _grf_cop(model, sensor)[:, :, 2].sum(axis=1)
-    k = first_takeoff_sample(fz, float(sum(model.body_mass)) * float(-model.opt.gravity[2]))
+    k = first_takeoff_sample(body_outputs(model, sensor).grf[:, :, 2].sum(axis=1), body_weight_n(model))
     return (state, sensor) if k is None else (state[:max(k + 1, 2)], sensor[:max(k + 1, 2)])
 
 
@@ -172,12 +165,10 @@ def _trajectory(model, init, state, sensor, control, times) -> Trajectory:
     act = states[:, sl["act"]]
     bcm = model.sensor("bcm_pos").adr[0]
     vel = model.sensor("bcm_vel").adr[0]
-    out = model.sensor("body_outputs").adr[0]
-    grf_cop = _grf_cop(model, sensor)
+    body = body_outputs(model, sensor)
     return Trajectory(time=times, qpos=states[:, sl["qpos"]], qvel=states[:, sl["qvel"]],
                       bcm_pos=sensor[:, bcm:bcm + 3], bcm_vel=sensor[:, vel:vel + 3],
-                      grf=grf_cop[:, :, :3].copy(), cop=grf_cop[:, :, 3:].copy(), excitation=control,
+                      grf=body.grf.copy(), cop=body.cop.copy(), excitation=control,
                       activation=act[:, 0::2], fiber_length=act[:, 1::2],
-                      muscle_force=sensor[:, out + 12:out + 12 + model.nu].copy(),
-                      muscle_moment=sensor[:, out + 12 + model.nu:out + 12 + model.nu + model.nv].copy(),
+                      muscle_force=body.muscle_force.copy(), muscle_moment=body.muscle_moment.copy(),
                       body_mass_kg=float(sum(model.body_mass)), gravity=float(-model.opt.gravity[2]))

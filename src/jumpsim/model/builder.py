@@ -9,6 +9,7 @@ import functools
 import json
 import math
 import tomllib
+from dataclasses import dataclass
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
@@ -281,6 +282,28 @@ def build(timestep: float = timestep_default) -> mujoco.MjModel:
     if not (0 < timestep <= 0.002):
         raise ValueError(f"timestep {timestep!r} s: allowed 0 < timestep <= 0.002 s")
     return _build_cached(float(timestep))
+
+
+def body_weight_n(model: mujoco.MjModel) -> float:
+    """The whole body's weight (N): its mass times the model's gravity."""
+    return float(sum(model.body_mass)) * float(-model.opt.gravity[2])
+
+
+@dataclass(frozen=True)
+class BodyOutputs:
+    """The plugin's sensor "body_outputs" read from sensordata of any leading shape (views into it):
+    its layout is the plugin's (jumpsim_plugin.c, js_compute); per foot, left first."""
+    grf: np.ndarray            # (..., 2, 3) ground reaction force, N
+    cop: np.ndarray            # (..., 2, 3) centre of pressure, m
+    muscle_force: np.ndarray   # (..., nu) tendon forces, N
+    muscle_moment: np.ndarray  # (..., nv) the muscles' generalized force on each DOF
+
+
+def body_outputs(model: mujoco.MjModel, sensordata: np.ndarray) -> BodyOutputs:
+    out = model.sensor("body_outputs").adr[0]
+    s = np.asarray(sensordata)[..., out:out + 12 + model.nu + model.nv]
+    feet = s[..., :12].reshape(*s.shape[:-1], 2, 6)  # per foot: force, then centre of pressure
+    return BodyOutputs(feet[..., :3], feet[..., 3:], s[..., 12:12 + model.nu], s[..., 12 + model.nu:])
 
 
 def describe() -> dict:
