@@ -131,7 +131,7 @@ def test_optimize_offers_every_effort_measure_of_the_objective():
     (["--height", "30"], ["--height", "30", "50", "100"]),
     (["--start", "missing.json"], ["missing.json"]),
     (["--timing", "relative"], ["--timing", "relative", "maximal", "free"]),
-    (["--effort", "work"], ["--effort", "work", "force", "volume"]),
+    (["--effort", "work"], ["--effort", "work", "activation", "force", "volume"]),
 ])
 def test_optimize_bad_inputs_exit_2(tmp_path, args, words):
     res = run("optimize", *args, "--out", str(tmp_path / "p.json"), "--no-progress")

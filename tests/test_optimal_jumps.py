@@ -8,7 +8,7 @@ import pytest
 
 from jumpsim.metrics import countermovement, metrics, range_excess_deg, segment_power, takeoff_index
 from jumpsim.model import GROUPS
-from jumpsim.optimize.objectives import FORM_LIMITS
+from jumpsim.optimize.objectives import DEFAULT_EFFORT, FORM_LIMITS
 from jumpsim.optimize.run import shipped_max_squats
 from jumpsim.optimize.space import BIARTICULAR
 from jumpsim.pattern import Pattern
@@ -155,7 +155,7 @@ def test_the_trunk_is_the_main_power_generator_until_shortly_before_take_off(typ
 @pytest.mark.parametrize("height", SUBMAXIMAL)
 def test_submaximal_jump_reaches_its_target_height(height, submaximal_jumps, typical_jump):
     _, prov, _, m = submaximal_jumps[height]
-    assert prov["objective"] == "target_height" and prov["height_percent"] == height and prov["effort"] == "force"
+    assert prov["objective"] == "target_height" and prov["height_percent"] == height and prov["effort"] == DEFAULT_EFFORT
     # the shipped target is that share of the shipped maximal jump's flight; re-simulated on another
     # CPU the flight differs in the last digits (8e-9 m measured), so 1 um, far inside the 1 mm tolerance
     assert prov["target_flight_height_m"] == pytest.approx(height / 100 * typical_jump[1].flight_height_m, abs=1e-6)
@@ -207,12 +207,11 @@ def test_submaximal_jumps_keep_the_relative_timing(height, submaximal_jumps, typ
     assert np.abs(shift - shift.mean()).max() < 0.010, dict(zip(main, shift))
 
 
-@pytest.mark.parametrize("height", [50, pytest.param(75, marks=pytest.mark.xfail(
-    strict=True, raises=AssertionError, reason="at 75% least effort cuts the biarticular muscles only "
-    "slightly more than the monoarticular ones (README)"))])
+@pytest.mark.parametrize("height", SUBMAXIMAL)
 def test_submaximal_jumps_reduce_the_biarticular_muscles_most(height, submaximal_jumps):
     """van Zandwijk et al. 2000: in sub-maximal jumps the biarticular muscles' EMG amplitude is
-    reduced, the monoarticular muscles' much less. (With Table 1's soleus, which least effort
-    shunned, both classes were cut alike at both heights: README.)"""
+    reduced, the monoarticular muscles' much less. (Under the F_max-weighted effort the cut at 75%
+    was 0.044, and with Table 1's soleus, which least effort shunned, both classes were cut alike at
+    both heights: README.)"""
     gains = submaximal_jumps[height][1]["gains"]
     assert gains["biarticular"] < gains["monoarticular"] - 0.05

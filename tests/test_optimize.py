@@ -13,8 +13,8 @@ from jumpsim.optimize import objectives as objectives_module
 from jumpsim.optimize.bremermann import quartic_coefficients, stationary_points
 from jumpsim.optimize.checkpoint import Checkpointer, checkpoint_path
 from jumpsim.optimize.cmaes import DEFAULT_SIGMA0, REFINE_SIGMA0, check_stall, stalled
-from jumpsim.optimize.objectives import (FORM_APEX_M_PER_UNIT, FORM_LIMITS, FORM_MISS_M_PER_UNIT, HIP_LEAD_S,
-                                         MAXIMAL_FORM_LIMITS, PENALTY_PER_M, SEARCH_TOLERANCE_M,
+from jumpsim.optimize.objectives import (DEFAULT_EFFORT, FORM_APEX_M_PER_UNIT, FORM_LIMITS, FORM_MISS_M_PER_UNIT,
+                                         HIP_LEAD_S, MAXIMAL_FORM_LIMITS, PENALTY_PER_M, SEARCH_TOLERANCE_M,
                                          TAKEOFF_WINDOW_MARGIN_S, TOLERANCE_M, UNSTABLE_SCORE_MAX, form_excess,
                                          simulate_robust)
 from jumpsim.metrics import (EXTENSION_ONSET_DPS, OFF_SAGITTAL_DOFS, countermovement, flight_height,
@@ -350,10 +350,11 @@ def test_target_height_penalty_dominates_effort(start):
     assert TargetHeight.from_percent(start, 50, 0.4, duration=duration).target == pytest.approx(0.2)
 
 
-def test_effort_weights_squared_activation_by_force_or_by_muscle_volume(start):
+def test_effort_weights_squared_activation_alike_by_force_or_by_muscle_volume(start):
     """One muscle group fully active, the rest off: its share of the effort is its share of the weights,
-    F_max (force) or F_max x L_opt (volume; the soleus's 5 cm fibres, shorter than the force-weighted
-    mean of 7 cm, make its volume share smaller than its force share, the vasti's 9 cm ones larger)."""
+    1 per muscle (activation: 2 of 26 muscles), F_max (force) or F_max x L_opt (volume; the soleus's
+    5 cm fibres, shorter than the force-weighted mean of 7 cm, make its volume share smaller than its
+    force share, the vasti's 9 cm ones larger)."""
     model = build()
     table = MuscleTable.of(model)
     flight = 2.5 ** 2 / (2 * 9.81)
@@ -362,12 +363,14 @@ def test_effort_weights_squared_activation_by_force_or_by_muscle_volume(start):
         jump = FakeJump(2.5, activation=0.0)
         jump.activation[:, on] = 1.0
         share = {}
-        for effort, weights in (("force", table.f_max), ("volume", table.f_max * table.l_opt)):
+        for effort, weights in (("activation", np.ones(model.nu)), ("force", table.f_max),
+                                ("volume", table.f_max * table.l_opt)):
             e = TargetHeight(start, flight, effort=effort, duration=0.2).score_trajectory(jump)
             assert e.effort == pytest.approx(weights[on].sum() / weights.sum() * 0.2, rel=1e-12)
             share[effort] = e.effort
+        assert share["activation"] == pytest.approx(2 / 26 * 0.2, rel=1e-12)  # one muscle per leg
         assert (share["volume"] < share["force"]) == (group == "SOLEU")
-    with pytest.raises(ValueError, match=r"effort = 'work'.*force \| volume"):
+    with pytest.raises(ValueError, match=r"effort = 'work'.*activation \| force \| volume"):
         TargetHeight(start, flight, effort="work")
 
 
@@ -507,7 +510,7 @@ def test_target_height_run_writes_pattern_with_provenance(tmp_path):
     doc = json.loads(out.read_text())
     prov = doc["provenance"]
     assert prov["objective"] == "target_height" and prov["height_percent"] == 60.0 and prov["timing"] == "maximal"
-    assert prov["effort"] == "force"
+    assert prov["effort"] == DEFAULT_EFFORT == "activation"
     assert set(prov["gains"]) == {"monoarticular", "biarticular"} and prov["start"].endswith("amplitudes x 0.6")
     Pattern.from_dict(doc)
 

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import pytest
 
+from jumpsim.optimize.objectives import DEFAULT_EFFORT
 from jumpsim.pattern import Pattern
 
 TOOL = Path(__file__).resolve().parents[1] / "tools" / "ship_optimal_patterns.py"
@@ -81,7 +82,7 @@ def test_a_better_second_look_is_carried_to_its_neighbours_and_ships(tool, tmp_p
 def test_sub_maximal_runs_are_named_after_the_maximal_run_they_scale(tool, tmp_path, monkeypatch):
     tags, calls, data = reship(tool, tmp_path, monkeypatch, {"max100_sweep1_from90": -1.475})
     subs = [t for t in tags if t.startswith("sub100")]
-    assert subs == ["sub100_h50_program_max100_sweep1_from90", "sub100_h75_program_max100_sweep1_from90"]
+    assert subs == [f"sub100_h{h}_{DEFAULT_EFFORT}_program_max100_sweep1_from90" for h in (50, 75)]
     assert all(calls[t]["height_percent"] in (50, 75) and calls[t]["start"] == "max_height_squat100.json"
                for t in subs)
     scaled = Pattern.from_json((tmp_path / "work" / "max100_sweep1_from90.json").read_text())

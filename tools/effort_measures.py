@@ -10,9 +10,9 @@ linearly between grid points) and prints, per measure, the gains of least effort
 more effort the jump of that height costs with the biarticular gain --bi-cut below the monoarticular
 one (people's way, cutting the biarticular muscles most). Measures,
 each integrated over the whole window like the shipped objective (TargetHeight.effort):
-  - F_max a^2, the shipped objective's (`--effort force`);
+  - a^2, every muscle alike, the shipped objective's (`--effort activation`, the default);
+  - F_max a^2 (`--effort force`);
   - F_max L_opt a^2, weighted by muscle volume, which metabolic cost scales with (`--effort volume`);
-  - a^2, every muscle alike;
   - F_max a^3, cubed activation, which spreads the load over more muscles.
 """
 from __future__ import annotations
@@ -46,9 +46,8 @@ def main() -> None:
     doc = json.loads((DATA / "max_height_squat100.json").read_text())
     program = MotorProgram(Pattern.from_dict(doc))
     table = MuscleTable.of(model)
-    force, volume = (EFFORT_WEIGHTS[name](table) for name in ("force", "volume"))
-    measures = {"F_max a^2": (force, 2), "F_max L_opt a^2": (volume, 2), "a^2": (np.ones(model.nu), 2),
-                "F_max a^3": (force, 3)}
+    alike, force, volume = (EFFORT_WEIGHTS[name](table) for name in ("activation", "force", "volume"))
+    measures = {"F_max a^2": (force, 2), "F_max L_opt a^2": (volume, 2), "a^2": (alike, 2), "F_max a^3": (force, 3)}
     gains = np.linspace(args.lowest, 1.0, args.grid)
     flight = np.zeros((args.grid, args.grid))  # [monoarticular, biarticular gain]
     efforts = {name: np.zeros_like(flight) for name in measures}

@@ -21,7 +21,7 @@ The 39-parameter search has many local optima, so one run from one start is not 
      then the sweep of step 3 again, so a better second look reaches its neighbours;
   5. sub-maximal jumps from the typical squat at SUBMAXIMAL_PERCENTS of its maximal flight height:
      the least-effort amplitude gains of the maximal pattern just chosen (timing "maximal", never the
-     installed package's data), --submax-budget simulations each.
+     installed package's data; the default effort measure), --submax-budget simulations each.
 After a revision of the model, `--warm DIR` continues from the optima of the model before it: steps
 1 and 2 are replaced by one run per squat from DIR's maximal pattern of that squat (first seed),
 so the new optima inherit the search effort of the old ones; steps 3 and 5 follow as above, and of
@@ -40,7 +40,7 @@ from pathlib import Path
 
 from jumpsim.optimize import optimize
 from jumpsim.optimize.checkpoint import atomic_write_json
-from jumpsim.optimize.objectives import MaxHeight
+from jumpsim.optimize.objectives import DEFAULT_EFFORT, MaxHeight
 from jumpsim.optimize.run import NAIVE_LABEL, naive_start, shipped_max_pattern_name
 from jumpsim.pattern import Pattern
 from jumpsim.pose import start_state
@@ -173,8 +173,9 @@ def main() -> None:
     ship(best[100][1], args.data / "example_pattern.json", procedure)
     flight = json.loads(best[100][1].read_text())["provenance"]["flight_height_m"]
     for percent in SUBMAXIMAL_PERCENTS:
-        # named after the maximal run it scales, so a cached one is never reused for another
-        run_file = run(args.work, f"sub100_h{percent}_program_{best[100][1].stem}", squat_percent=100,
+        # named after its effort measure and the maximal run it scales, so a cached one is never
+        # reused for another
+        run_file = run(args.work, f"sub100_h{percent}_{DEFAULT_EFFORT}_program_{best[100][1].stem}", squat_percent=100,
                        height_percent=percent, seed=args.seeds[0], budget=args.submax_budget, max_height_m=flight,
                        x0=pattern(best[100][1]), x0_label=shipped_max_pattern_name(100))
         name = f"target_height_squat100_height{percent}.json"

@@ -4,7 +4,7 @@
     jumpsim simulate [PATTERN.json] [--duration S] [--json] [--out DIR]
     jumpsim pose --squat P [--json] [--png FILE]
     jumpsim optimize --squat P --height H --optimizer cma|bremermann --seed S [--budget N]
-                     [--timing maximal|free] [--effort force|volume] [--start PATTERN.json]
+                     [--timing maximal|free] [--effort activation|force|volume] [--start PATTERN.json]
                      --out PATTERN.json
 
 User errors (a malformed pattern, a value out of range, an unwritable directory) exit with status 2
@@ -199,9 +199,10 @@ def parser() -> argparse.ArgumentParser:
                    help="for --height < 100: keep the maximal pattern's onsets and offsets and search two "
                         "amplitude gains, monoarticular and biarticular (default, as people jump lower), "
                         "or search all 39 parameters (free)")
-    o.add_argument("--effort", choices=["force", "volume"], default="force",
-                   help="for --height < 100: weight each muscle's squared activation by its maximal force "
-                        "(force, default) or by its volume, F_max x L_opt (volume)")
+    o.add_argument("--effort", choices=["activation", "force", "volume"], default="activation",
+                   help="for --height < 100: the mean of the muscles' squared activations, every muscle "
+                        "alike (activation, default), or weighted by each muscle's maximal force (force) or "
+                        "by its volume, F_max x L_opt (volume)")
     o.add_argument("--start", default=None, metavar="PATTERN.json",
                    help="start the search from this pattern (default for a maximal jump: the shipped "
                         "maximal pattern, or blend of the two around this squat, that scores best from it; "

@@ -58,8 +58,11 @@ MAXIMAL_FORM_LIMITS = FORM_LIMITS | {"hip_extending_late_ms": 0.0, "hip_at_takeo
 FORM_APEX_M_PER_UNIT = 0.01    # beyond a limit, per unit (deg, mm, ms): 1 cm of apex (maximal jump)
 FORM_MISS_M_PER_UNIT = 0.001   # or 1 mm of height miss (target height)
 FORM_PENALTY_CAP = 100.0       # units: keeps every penalised score better than an unstable one
-EFFORT_WEIGHTS = {"force": lambda table: table.f_max, "volume": lambda table: table.f_max * table.l_opt}
-DEFAULT_EFFORT = "force"
+EFFORT_WEIGHTS = {"activation": lambda table: np.ones_like(table.f_max), "force": lambda table: table.f_max,
+                  "volume": lambda table: table.f_max * table.l_opt}
+# the measure whose least effort cuts the biarticular muscles most at both shipped heights, as people
+# do (van Zandwijk et al. 2000); F_max weights cut them too little at 75% (TargetHeight, README)
+DEFAULT_EFFORT = "activation"
 
 
 def check_effort(effort: str) -> str:
@@ -212,9 +215,13 @@ class TargetHeight(JumpObjective):
     Effort = sum_i w_i * integral_0^T a_i(t)^2 dt / sum_i w_i over the 26 muscles and the whole
     simulated window T (the same for every pattern: holding the squat, the push-off, and any
     activation left in flight all count), a weighted mean of a^2 times T, in seconds (<= T). The
-    weights w_i (EFFORT_WEIGHTS, `effort`): "force", F_max (default, the issue's force-weighted
-    integral of squared activation), or "volume", F_max * L_opt: with one specific tension F_max is
-    proportional to PCSA, so F_max * L_opt is to the muscle's volume, which metabolic cost scales with.
+    weights w_i (EFFORT_WEIGHTS, `effort`): "activation", 1 for every muscle (default: the sum of
+    squared activations, Anderson & Pandy 2001's criterion, OpenSim static optimization's), "force",
+    F_max (the issue's force-weighted integral of squared activation), or "volume", F_max * L_opt:
+    with one specific tension F_max is proportional to PCSA, so F_max * L_opt is to the muscle's
+    volume, which metabolic cost scales with. The default is the one of the three that reproduces
+    people's lower jumps: with the maximal timing its least effort cuts the biarticular muscles most
+    at 75% and at 50% (gains 0.866/0.793 and 0.752/0.624; F_max weights: 0.861/0.817 and 0.748/0.642).
     A fixed window matters: integrated only up to take-off, effort would reward short, intense
     push-offs, which is not how people jump lower (van Zandwijk et al. 2000: the same relative
     timing, lower amplitudes).

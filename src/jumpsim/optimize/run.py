@@ -205,8 +205,8 @@ def optimize(squat_percent: float = 100.0, height_percent: float = 100.0, optimi
     the maximal one; `max_height_m` = the maximal flight height (m) from that start, if known.
     `timing` (target heights only): "maximal" searches the two amplitude gains of the maximal pattern's
     motor program (space.MotorProgram: its onsets and offsets kept, as people do), "free" all 39
-    parameters; `effort` (target heights only) weights the squared activations by F_max ("force") or
-    by muscle volume ("volume", objectives.TargetHeight). `budget` = simulations (default
+    parameters; `effort` (target heights only) weights the squared activations alike ("activation"),
+    by F_max ("force") or by muscle volume ("volume", objectives.TargetHeight). `budget` = simulations (default
     DEFAULT_BUDGET); `nthread` = simulation threads (None: all cores); `popsize` (CMA) and
     `directions` (Bremermann) tune the optimizers; `restarts` lets CMA-ES restart a stalled maximal-jump
     search (MaxHeight.restart_stall; False: one run, as the shipped patterns were found). `x0`
