@@ -80,7 +80,7 @@ def test_shipped_jumps_keep_the_joints_in_their_ranges(maximal_jumps, submaximal
 def test_jumps_from_a_squat_only_rise(maximal_jumps, submaximal_jumps):
     """Squat jumps: from every squat and in the sub-maximal jumps the BCM sinks less than the
     objectives' 2 mm before it rises. Without that limit the optimum from the nearly erect 130%
-    squat first sinks 14.5 mm (README)."""
+    squat first sinks 14.5 mm (docs/optimal-jumps.md)."""
     trajectories = {f"max {p}%": j[2] for p, j in maximal_jumps.items()}
     trajectories.update({f"{h}% height": j[2] for h, j in submaximal_jumps.items()})
     dips = {name: countermovement(traj) for name, traj in trajectories.items()}
@@ -113,7 +113,7 @@ def test_hip_extension_finishes_before_take_off(typical_jump, model):
     femoris): the hip's extension work is done while the feet still push (paper: the hip fully
     extended ~20 ms before take-off; here the body is straight only at take-off, where a straight
     body reads 7-8 deg because gait2392's hip zero is 8.5 deg past a straight trunk and thigh, see
-    README). The maximal-jump objective asks for both (MAXIMAL_FORM_LIMITS, 1 cm of apex per ms or
+    docs/optimal-jumps.md). The maximal-jump objective asks for both (MAXIMAL_FORM_LIMITS, 1 cm of apex per ms or
     degree): its apex alone pushes the hip until take-off. Computed here over the whole push-off."""
     traj, m = typical_jump
     k = takeoff_index(traj)
@@ -128,7 +128,7 @@ def test_hip_extension_finishes_before_take_off(typical_jump, model):
 
 def test_the_joints_start_extending_proximal_to_distal(typical_jump):
     """Squat jumps extend hip, then knee, then ankle (REFERENCE.md section 6). The peaks of the
-    extension velocities are not in that order here: all three come at take-off (see README)."""
+    extension velocities are not in that order here: all three come at take-off (docs/optimal-jumps.md)."""
     onset = typical_jump[1].extension_onset_s
     assert onset["hip"] < onset["knee"] < onset["ankle"]
 
@@ -212,6 +212,6 @@ def test_submaximal_jumps_reduce_the_biarticular_muscles_most(height, submaximal
     """van Zandwijk et al. 2000: in sub-maximal jumps the biarticular muscles' EMG amplitude is
     reduced, the monoarticular muscles' much less. (Under the F_max-weighted effort the cut at 75%
     was 0.044, and with Table 1's soleus, which least effort shunned, both classes were cut alike at
-    both heights: README.)"""
+    both heights: docs/optimal-jumps.md.)"""
     gains = submaximal_jumps[height][1]["gains"]
     assert gains["biarticular"] < gains["monoarticular"] - 0.05

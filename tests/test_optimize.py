@@ -543,7 +543,7 @@ def test_maximal_search_starts_from_the_best_scoring_shipped_pattern_or_blend(sq
     assert scores[label] == min(scores.values())
     if squat in shipped_max_squats():  # each shipped pattern is the best of them at its own squat
         assert label == shipped_max_pattern_name(squat)
-    if squat == 95:  # the even blend of the 90% and 100% patterns beats both (README)
+    if squat == 95:  # the even blend of the 90% and 100% patterns beats both (docs/optimal-jumps.md)
         assert label == "0.5 x max_height_squat90.json + 0.5 x max_height_squat100.json"
     assert MaxHeight(start_state(squat))(pattern.vector()[None])[0] == scores[label]
 

@@ -61,7 +61,7 @@ FORM_PENALTY_CAP = 100.0       # units: keeps every penalised score better than 
 EFFORT_WEIGHTS = {"activation": lambda table: np.ones_like(table.f_max), "force": lambda table: table.f_max,
                   "volume": lambda table: table.f_max * table.l_opt}
 # the measure whose least effort cuts the biarticular muscles most at both shipped heights, as people
-# do (van Zandwijk et al. 2000); F_max weights cut them too little at 75% (TargetHeight, README)
+# do (van Zandwijk et al. 2000); F_max weights cut them too little at 75% (TargetHeight, docs/optimal-jumps.md)
 DEFAULT_EFFORT = "activation"
 
 
@@ -181,8 +181,8 @@ class MaxHeight(JumpObjective):
     name = "max_height"
     window_s: float | None = None  # the first simulation window of the next population
     # CMA-ES restarts a run whose best apex rose less than 1 mm in its last 2000 simulations: on the
-    # naive start the runs that reached 99% of the best known apex rose faster until they did
-    # (bench/optimize.py, README "Benchmark"); the 2 of 8 that stalled rose less from 7300-8200 on
+    # naive start the runs that reached 99% of the best known apex rose faster until they did; the
+    # 2 of 8 that stalled rose less from 7300-8200 on (bench/optimize.py, docs/optimal-jumps.md)
     restart_stall = (2000, 0.001)
 
     def simulate(self, patterns):
