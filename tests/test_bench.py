@@ -1,0 +1,47 @@
+"""The benchmarks under bench/ on tiny budgets: what they print and how they count (their figures are
+measured on purpose-run budgets, README "Benchmark")."""
+import importlib.util
+import json
+import math
+import sys
+from pathlib import Path
+
+import pytest
+
+BENCH = Path(__file__).resolve().parents[1] / "bench"
+NAIVE_APEX_M = 1.065  # the naive start's apex from the 100% squat (its first evaluation)
+
+
+def load(name):
+    spec = importlib.util.spec_from_file_location(f"bench_{name}", BENCH / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def lines(capsys) -> list[dict]:
+    return [json.loads(line) for line in capsys.readouterr().out.splitlines()]
+
+
+@pytest.mark.parametrize("reference, reached", [(1.07, 1), (3.0, None)])
+def test_optimize_benchmark_counts_the_simulations_to_99_percent_of_the_reference(reference, reached, capsys):
+    """Both optimizers start from the naive pattern: a reference whose 99% it already passes (its apex
+    is 99.5% of 1.07 m) is reached by the first simulation, one no jump reaches never."""
+    assert load("optimize").main(["--budget", "20", "--reference-apex", str(reference)]) == 0
+    out = lines(capsys)
+    assert [line["optimizer"] for line in out] == ["cma", "bremermann"]
+    for line in out:
+        assert line["evaluations_to_99pct"] == reached and line["evaluations"] <= line["budget"] == 20
+        assert (line["seconds_to_99pct"] is None) == (reached is None)
+        assert line["reference_apex_m"] == reference and line["reference"] == "--reference-apex"
+        assert NAIVE_APEX_M - 0.01 < line["best_score_m"] <= line["best_apex_m"] < 2.0
+        assert line["restarts"] == [] and line["sims_per_s"] > 0
+
+
+def test_simulate_benchmark_times_both_models(monkeypatch, capsys):
+    monkeypatch.setattr(sys, "argv", ["simulate.py", "--repeats", "1", "--batch", "2"])
+    load("simulate").main()
+    (line,) = lines(capsys)
+    assert line["steps"] == round(0.6 / line["timestep_s"]) == 1200
+    assert line["us_per_step"] > 0 and line["builtin_us_per_step"] > 0
+    assert math.isclose(line["ratio_ours_to_builtin"], line["us_per_step"] / line["builtin_us_per_step"], rel_tol=0.01)
