@@ -611,6 +611,23 @@ def test_target_height_uses_the_shipped_maximal_pattern(tmp_path):
     assert res.provenance["objective"] == "target_height" and res.target_flight_height_m is not None
 
 
+@pytest.mark.parametrize("squat, height, optimizer", [(80, 50, "cma"), (130, 99.5, "bremermann"), (87.5, 63, "cma")])
+def test_target_heights_work_across_the_ranges(squat, height, optimizer, tmp_path):
+    """The ends of both ranges and an unshipped squat (whose maximal jump is optimized first): the
+    target is height% of that maximal flight height, the pattern file says what was asked. (The
+    whole 0.6 s: from the 130% squat the maximal jump pushes off for 0.49 s.)"""
+    out = tmp_path / "p.json"
+    res = optimize(squat, height, optimizer=optimizer, seed=0, budget=13, out=out, progress=False, popsize=6)
+    prov = json.loads(out.read_text())["provenance"]
+    assert prov["squat_percent"] == squat and prov["height_percent"] == height and prov["optimizer"] == optimizer
+    maximal = json.loads((tmp_path / "p.json.max_height.json").read_text()) if squat == 87.5 else None
+    if maximal is not None:  # the maximal stage's flight is what the target scales
+        assert res.target_flight_height_m == pytest.approx(height / 100 * maximal["provenance"]["flight_height_m"])
+    assert 0 < res.target_flight_height_m < 0.45
+    lo, hi = Pattern.bounds()
+    assert np.all((lo <= res.pattern.vector()) & (res.pattern.vector() <= hi))
+
+
 @pytest.mark.parametrize("kwargs, match", [
     ({"squat_percent": 79}, r"squat_percent = 79: out of range, allowed \[80, 130\]"),
     ({"squat_percent": 131.5}, r"squat_percent = 131.5: out of range, allowed \[80, 130\]"),

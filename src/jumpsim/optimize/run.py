@@ -240,7 +240,8 @@ def optimize(squat_percent: float = 100.0, height_percent: float = 100.0, optimi
                 raise RuntimeError("the maximal-jump pattern's simulation went unstable")
             max_height_m = MaxHeight(start, **kwargs).score_trajectory(traj).flight_height_m
             if max_height_m <= 0:
-                raise RuntimeError("the maximal-jump pattern does not take off: no target height to scale")
+                raise RuntimeError(f"the maximal-jump pattern does not take off within the {duration:g} s "
+                                   "simulated: no target height to scale")
         gain = height / 100.0
         if timing == "maximal":
             space = MotorProgram(x0 or max_pattern)
