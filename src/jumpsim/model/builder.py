@@ -300,6 +300,7 @@ class BodyOutputs:
 
 
 def body_outputs(model: mujoco.MjModel, sensordata: np.ndarray) -> BodyOutputs:
+    """The plugin's outputs in `sensordata` (one MjData's, or a rollout's (..., nsensordata))."""
     out = model.sensor("body_outputs").adr[0]
     s = np.asarray(sensordata)[..., out:out + 12 + model.nu + model.nv]
     feet = s[..., :12].reshape(*s.shape[:-1], 2, 6)  # per foot: force, then centre of pressure
