@@ -11,8 +11,8 @@ from jumpsim.pose import start_state
 from jumpsim.simulate import simulate
 
 
-@pytest.mark.parametrize("percent", [80.0, 130.0])
-def test_extreme_squats_hold_still_at_the_requested_height(percent, squat, model):
+@pytest.mark.parametrize("percent", [80.0, 92.5, 107.5, 122.5, 130.0])  # the ends and between the shipped squats
+def test_squats_hold_still_at_the_requested_height(percent, squat, model):
     state = start_state(percent, model)
     assert state.bcm[2] == pytest.approx(percent / 100 * squat.bcm[2], abs=0.001)
     assert state.residual_nm < 1e-3
