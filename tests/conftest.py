@@ -1,6 +1,8 @@
 """Shared fixtures: the model, the typical squat and a few simulated jumps, computed once."""
+import importlib.util
 import json
 from importlib import resources
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -8,6 +10,22 @@ import pytest
 from jumpsim.model import GROUPS, build
 from jumpsim.pattern import Pattern
 from jumpsim.pose import typical_squat
+
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="session")
+def load_script():
+    """Imports a script of the repository (tools/, bench/: not in the package) by its path; a fresh
+    module on every call, so a test may patch it."""
+    def load(relative: str):
+        path = REPO / relative
+        spec = importlib.util.spec_from_file_location(path.stem, path)
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+        return module
+    return load
 
 
 @pytest.fixture(scope="session")

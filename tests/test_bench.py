@@ -1,22 +1,12 @@
 """The benchmarks under bench/ on tiny budgets: what they print and how they count (their figures are
 measured on purpose-run budgets, README "Benchmark")."""
-import importlib.util
 import json
 import math
 import sys
-from pathlib import Path
 
 import pytest
 
-BENCH = Path(__file__).resolve().parents[1] / "bench"
 NAIVE_APEX_M = 1.065  # the naive start's apex from the 100% squat (its first evaluation)
-
-
-def load(name):
-    spec = importlib.util.spec_from_file_location(f"bench_{name}", BENCH / f"{name}.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 def lines(capsys) -> list[dict]:
@@ -24,10 +14,11 @@ def lines(capsys) -> list[dict]:
 
 
 @pytest.mark.parametrize("reference, reached", [(1.07, 1), (3.0, None)])
-def test_optimize_benchmark_counts_the_simulations_to_99_percent_of_the_reference(reference, reached, capsys):
+def test_optimize_benchmark_counts_the_simulations_to_99_percent_of_the_reference(reference, reached, capsys,
+                                                                                 load_script):
     """Both optimizers start from the naive pattern: a reference whose 99% it already passes (its apex
     is 99.5% of 1.07 m) is reached by the first simulation, one no jump reaches never."""
-    assert load("optimize").main(["--budget", "20", "--reference-apex", str(reference)]) == 0
+    assert load_script("bench/optimize.py").main(["--budget", "20", "--reference-apex", str(reference)]) == 0
     out = lines(capsys)
     assert [line["optimizer"] for line in out] == ["cma", "bremermann"]
     for line in out:
@@ -38,9 +29,9 @@ def test_optimize_benchmark_counts_the_simulations_to_99_percent_of_the_referenc
         assert line["restarts"] == [] and line["sims_per_s"] > 0
 
 
-def test_simulate_benchmark_times_both_models(monkeypatch, capsys):
+def test_simulate_benchmark_times_both_models(monkeypatch, capsys, load_script):
     monkeypatch.setattr(sys, "argv", ["simulate.py", "--repeats", "1", "--batch", "2"])
-    load("simulate").main()
+    load_script("bench/simulate.py").main()
     (line,) = lines(capsys)
     assert line["steps"] == round(0.6 / line["timestep_s"]) == 1200
     assert line["us_per_step"] > 0 and line["builtin_us_per_step"] > 0

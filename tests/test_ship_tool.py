@@ -1,7 +1,6 @@
 """The shipping procedure of tools/ship_optimal_patterns.py, with its optimizations replaced by a fake
 that records each run and a table of scores: which runs a warm reshipping makes, in which order,
 and which of them ship."""
-import importlib.util
 import json
 import sys
 from importlib import resources
@@ -12,18 +11,14 @@ import pytest
 from jumpsim.optimize.objectives import DEFAULT_EFFORT
 from jumpsim.pattern import Pattern
 
-TOOL = Path(__file__).resolve().parents[1] / "tools" / "ship_optimal_patterns.py"
 SQUATS = (80, 90, 100, 110, 120, 130)
 # maximal-jump scores (-apex, m) of the warm runs: the 90% squat is a dip, lower than both neighbours
 WARM = {80: -1.470, 90: -1.460, 100: -1.469, 110: -1.408, 120: -1.324, 130: -1.208}
 
 
 @pytest.fixture()
-def tool():
-    spec = importlib.util.spec_from_file_location("ship_optimal_patterns", TOOL)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+def tool(load_script):
+    return load_script("tools/ship_optimal_patterns.py")
 
 
 def reship(tool, tmp_path, monkeypatch, scores: dict[str, float]):
