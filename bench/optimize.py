@@ -11,7 +11,7 @@ apex and flight height reached, simulations per second, and when CMA-ES restarte
 --reference-apex if given, else
 the best of the shipped patterns jumpsim/data/max_height_squat100.json (if there is one) and
 example_pattern.json and of this benchmark's own runs. Both optimizers start from the naive
-hand-made pattern jumpsim.optimize.run.NAIVE_START. --throughput first prints one line with the simulations per second of a
+hand-made pattern jumpsim.optimize.starts.NAIVE_START. --throughput first prints one line with the simulations per second of a
 single population batch (14 patterns, 0.6 s each).
 """
 from __future__ import annotations
@@ -28,7 +28,7 @@ import numpy as np
 def throughput(nthread, population=14, repeats=3) -> dict:
     from jumpsim.model import build
     from jumpsim.optimize.objectives import MaxHeight
-    from jumpsim.optimize.run import naive_start
+    from jumpsim.optimize.starts import naive_start
     from jumpsim.pose import start_state
     from jumpsim.pattern import Pattern
     model = build()
@@ -80,7 +80,7 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
 
     from jumpsim.optimize import optimize
-    from jumpsim.optimize.run import NAIVE_LABEL, naive_start
+    from jumpsim.optimize.starts import NAIVE_LABEL, naive_start
     from jumpsim.pose import start_state
     start_state(100.0)  # solve (and cache) the start posture outside the timings
     if args.throughput:

@@ -68,12 +68,12 @@ def test_out_of_range_value_names_field_value_and_range(tmp_path, example_patter
     path.write_text(json.dumps(doc))
     res = run("simulate", str(path))
     assert res.returncode == 2
-    assert "muscles.VASTI.magnitude" in res.stderr and "1.7" in res.stderr and "[0.0, 1.0]" in res.stderr
+    assert "muscles.VASTI.magnitude" in res.stderr and "1.7" in res.stderr and "[0, 1]" in res.stderr
     doc["muscles"]["VASTI"]["magnitude"] = 1.0
     doc["muscles"]["SOLEU"]["onset_s"] = 0.6
     path.write_text(json.dumps(doc))
     res = run("simulate", str(path))
-    assert res.returncode == 2 and "muscles.SOLEU.onset_s" in res.stderr and "[0.0, 0.5]" in res.stderr
+    assert res.returncode == 2 and "muscles.SOLEU.onset_s" in res.stderr and "[0, 0.5] s" in res.stderr
 
 
 def test_negative_duration_exits_2(pattern_file):

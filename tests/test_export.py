@@ -20,7 +20,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from jumpsim.export import FORMATS, ExportError, parse_formats, write_comparison_filmstrip, write_outputs
-from jumpsim.metrics import metrics, takeoff_index
+from jumpsim.metrics import Analysis, metrics
 from jumpsim.model import build
 from jumpsim.pattern import Pattern
 from jumpsim.simulate import simulate
@@ -256,7 +256,7 @@ def test_grf_mot_external_loads_layout(run):
         loaded = traj.grf[:, i, 2] > 1.0
         np.testing.assert_allclose(col[f"{side}_ground_force_px"][loaded], traj.cop[loaded, i, 0], atol=1e-8)
         np.testing.assert_allclose(col[f"{side}_ground_force_pz"][loaded], -traj.cop[loaded, i, 1], atol=1e-8)
-    k = takeoff_index(traj)
+    k = Analysis(traj).takeoff_index
     assert col["r_ground_force_vy"][:k].min() > 0
     xml = ET.parse(run["out"] / "grf_external_loads.xml").getroot()
     assert xml.find("ExternalLoads/datafile").text == "grf.mot"
@@ -387,7 +387,7 @@ def test_plots_have_titles_units_and_takeoff(run):
 
 
 def test_segment_power_is_the_rate_of_change_of_segment_energy(run):
-    from jumpsim.metrics import SEGMENT_GROUPS, segment_energy, segment_power
+    from jumpsim.export.power import SEGMENT_GROUPS, segment_energy, segment_power
     traj, model = _truncated(run["traj"], 400), run["model"]
     e = segment_energy(traj, model)
     total = sum(e.values())

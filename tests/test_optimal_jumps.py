@@ -6,10 +6,11 @@ from importlib import resources
 import numpy as np
 import pytest
 
-from jumpsim.metrics import countermovement, metrics, range_excess_deg, segment_power, takeoff_index
+from jumpsim.export.power import segment_power
+from jumpsim.metrics import Analysis, metrics
 from jumpsim.model import GROUPS
 from jumpsim.optimize.objectives import DEFAULT_EFFORT, FORM_LIMITS
-from jumpsim.optimize.run import shipped_max_squats
+from jumpsim.optimize.starts import shipped_max_squats
 from jumpsim.optimize.space import BIARTICULAR
 from jumpsim.pattern import Pattern
 from jumpsim.pose import start_state
@@ -73,7 +74,7 @@ def test_shipped_jumps_keep_the_joints_in_their_ranges(maximal_jumps, submaximal
     20 ms) let knee and ankle fly 10 deg past (the knee 16 deg into hyperextension)."""
     trajectories = [j[2] for j in maximal_jumps.values()] + [j[2] for j in submaximal_jumps.values()]
     for traj in trajectories:
-        excess = range_excess_deg(traj, model)
+        excess = Analysis(traj, model).range_excess_deg()
         assert max(excess.values()) < 5.0, {k: round(v, 1) for k, v in excess.items() if v > 0.5}
 
 
@@ -83,7 +84,7 @@ def test_jumps_from_a_squat_only_rise(maximal_jumps, submaximal_jumps):
     squat first sinks 14.5 mm (docs/optimal-jumps.md)."""
     trajectories = {f"max {p}%": j[2] for p, j in maximal_jumps.items()}
     trajectories.update({f"{h}% height": j[2] for h, j in submaximal_jumps.items()})
-    dips = {name: countermovement(traj) for name, traj in trajectories.items()}
+    dips = {name: Analysis(traj).countermovement_m for name, traj in trajectories.items()}
     limit = FORM_LIMITS["countermovement_mm"] / 1000.0
     assert max(dips.values()) < limit, {name: round(d * 1e3, 2) for name, d in dips.items()}
 
@@ -116,7 +117,7 @@ def test_hip_extension_finishes_before_take_off(typical_jump, model):
     docs/optimal-jumps.md). The maximal-jump objective asks for both (MAXIMAL_FORM_LIMITS, 1 cm of apex per ms or
     degree): its apex alone pushes the hip until take-off. Computed here over the whole push-off."""
     traj, m = typical_jump
-    k = takeoff_index(traj)
+    k = Analysis(traj, model).takeoff_index
     hip = model.jnt_dofadr[model.joint("hip_flexion_r").id]
     moment = traj.muscle_moment[:k + 1, hip]   # hip flexion positive
     power = moment * traj.qvel[:k + 1, hip]
@@ -141,7 +142,7 @@ def test_the_jump_is_upright_and_in_the_plane_of_the_legs(typical_jump):
 
 def test_the_trunk_is_the_main_power_generator_until_shortly_before_take_off(typical_jump, model):
     traj, m = typical_jump
-    k = takeoff_index(traj)
+    k = Analysis(traj, model).takeoff_index
     power = segment_power(traj, model)
     stacked = np.stack([power[g][:k] for g in power], axis=1)
     main = np.argmax(stacked, axis=1)

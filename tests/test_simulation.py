@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from jumpsim.metrics import metrics, takeoff_index
+from jumpsim.metrics import Analysis, metrics
 from jumpsim.pattern import Pattern
 from jumpsim.simulate import SimulationError, simulate, simulate_many
 
@@ -59,7 +59,7 @@ def test_flight_is_ballistic(example):
     """In flight (no ground force left: the exponential springs decay to nothing within mm) the BCM
     accelerates at -g and keeps its horizontal velocity."""
     fz = example.grf[:, :, 2].sum(axis=1)
-    k = takeoff_index(example)
+    k = Analysis(example).takeoff_index
     assert k is not None
     flight = np.nonzero(fz[k:] < 1e-9 * example.body_weight_n)[0] + k
     flight = flight[: np.argmax(np.diff(flight) > 1) or len(flight)]  # the first airborne stretch
@@ -106,13 +106,13 @@ def test_until_takeoff_is_the_full_simulation_cut_at_take_off_for_any_first_wind
     off (the held squat) runs the whole duration."""
     patterns = [example_pattern, all_on_pattern, Pattern.holding()]
     full = simulate_many(patterns, squat, duration=0.6, nthread=2)
-    ends = [takeoff_index(t) for t in full]
+    ends = [Analysis(t).takeoff_index for t in full]
     assert ends[0] is not None and ends[1] is not None and ends[2] is None
     for window_s in (None, 0.05, (ends[0] + ends[1]) / 2 * 0.0005, 0.59):
         cut = simulate_many(patterns, squat, duration=0.6, nthread=2, until_takeoff=True, window_s=window_s)
         for whole, part, k in zip(full, cut, ends):
             n = len(whole.time) if k is None else k + 1
-            assert len(part.time) == n and takeoff_index(part) == k
+            assert len(part.time) == n and Analysis(part).takeoff_index == k
             whole_arrays = whole.arrays()
             for key, arr in part.arrays().items():
                 expected = whole_arrays[key] if key == "muscle_names" else whole_arrays[key][:n]

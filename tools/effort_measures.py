@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from jumpsim.metrics import flight_height
+from jumpsim.metrics import Analysis
 from jumpsim.model import build
 from jumpsim.muscles import MuscleTable
 from jumpsim.optimize.objectives import EFFORT_WEIGHTS
@@ -53,7 +53,7 @@ def main() -> None:
     efforts = {name: np.zeros_like(flight) for name in measures}
     for i, mono in enumerate(gains):  # a row at a time: trajectories are large
         trajs = simulate_many([program.pattern((mono, bi)) for bi in gains], start, model=model)
-        flight[i] = [flight_height(t) for t in trajs]
+        flight[i] = [Analysis(t, model).flight_height_m for t in trajs]
         for name, (w, power) in measures.items():
             efforts[name][i] = [(t.activation ** power).sum(0) @ w / w.sum() * t.timestep for t in trajs]
     for percent in args.heights:

@@ -39,9 +39,9 @@ import json
 from pathlib import Path
 
 from jumpsim.optimize import optimize
-from jumpsim.optimize.checkpoint import atomic_write_json
+from jumpsim.files import atomic_write_json
 from jumpsim.optimize.objectives import DEFAULT_EFFORT, MaxHeight
-from jumpsim.optimize.run import NAIVE_LABEL, naive_start, shipped_max_pattern_name
+from jumpsim.optimize.starts import NAIVE_LABEL, naive_start, shipped_max_pattern_name
 from jumpsim.pattern import Pattern
 from jumpsim.pose import start_state
 

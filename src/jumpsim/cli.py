@@ -18,6 +18,13 @@ import sys
 from importlib import resources
 from pathlib import Path
 
+from jumpsim.checks import number_in
+from jumpsim.export.motion import DEFAULT_FPS
+from jumpsim.optimize import DEFAULT_BUDGET, HEIGHT_RANGE, OPTIMIZERS, SQUAT_RANGE, TIMINGS, optimize
+from jumpsim.optimize.objectives import DEFAULT_EFFORT, EFFORT_WEIGHTS
+from jumpsim.optimize.request import DEFAULT_TIMING
+from jumpsim.simulate import DEFAULT_DURATION_S, MAX_DURATION_S
+
 EXIT_USAGE = 2
 
 
@@ -25,15 +32,18 @@ class UsageError(Exception):
     pass
 
 
-def _positive_seconds(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"--duration {text!r}: must be a number of seconds") from None
-    from jumpsim.simulate import MAX_DURATION_S
-    if not 0 < value <= MAX_DURATION_S:
-        raise argparse.ArgumentTypeError(f"--duration {text}: out of range, allowed (0, {MAX_DURATION_S}] s")
-    return value
+def _number(flag: str, lo: float, hi: float, unit: str = "", lo_open: bool = False):
+    """An argparse type: a number in the library's range, the error naming the flag, value and range."""
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            value = text
+        try:
+            return number_in(flag, value, lo, hi, unit, lo_open=lo_open)
+        except ValueError as err:
+            raise argparse.ArgumentTypeError(str(err)) from None
+    return parse
 
 
 def _read_pattern(path: str | None):
@@ -93,20 +103,7 @@ def cmd_simulate(args) -> int:
     return 0
 
 
-def _percent(name: str, lo: float, hi: float):
-    def parse(text: str) -> float:
-        try:
-            value = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{name} {text!r}: must be a number in [{lo:g}, {hi:g}] %") from None
-        if not lo <= value <= hi:
-            raise argparse.ArgumentTypeError(f"{name} {text}: out of range, allowed [{lo:g}, {hi:g}] %")
-        return value
-    return parse
-
-
 def cmd_optimize(args) -> int:
-    from jumpsim.optimize import optimize
     x0 = _read_pattern(args.start) if args.start is not None else None
     try:
         res = optimize(squat_percent=args.squat, height_percent=args.height, optimizer=args.optimizer,
@@ -160,46 +157,59 @@ def cmd_pose(args) -> int:
     return 0
 
 
+def _squat_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--squat", type=_number("--squat", *SQUAT_RANGE, " %"), default=100.0,
+                   help=f"start squat: BCM height in %% of the typical squat's ({SQUAT_RANGE[0]:g}..{SQUAT_RANGE[1]:g}, "
+                        "lower is deeper; default 100)")
+
+
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="jumpsim", description="Physics-based human vertical jumps.")
     sub = p.add_subparsers(dest="command", required=True)
     m = sub.add_parser("model", help="describe the musculoskeletal model")
     m.add_argument("--json", action="store_true", help="print the description as JSON")
     m.set_defaults(run=cmd_model)
-    s = sub.add_parser("simulate", help="simulate a jump from an excitation pattern")
-    s.add_argument("pattern", nargs="?", help="pattern JSON file (default: the built-in example)")
-    s.add_argument("--duration", type=_positive_seconds, default=0.6, help="simulated time in s (default 0.6)")
-    s.add_argument("--json", action="store_true", help="print the jump metrics as JSON")
-    s.add_argument("--out", help="write trajectory.npz, summary.json and the other outputs here")
-    s.add_argument("--formats", help="comma-separated subset of the outputs to write")
-    s.add_argument("--fps", type=float, default=120.0, help="animation frame rate of the BVH and glTF files (default 120)")
-    s.set_defaults(run=cmd_simulate)
-
+    _simulate_parser(sub.add_parser("simulate", help="simulate a jump from an excitation pattern"))
     q = sub.add_parser("pose", help="a start squat in static equilibrium")
-    q.add_argument("--squat", type=_percent("--squat", 80, 130), default=100.0,
-                   help="BCM height in %% of the typical squat's (80..130, lower is deeper; default 100)")
+    _squat_option(q)
     q.add_argument("--json", action="store_true", help="print joint angles (deg), BCM height, holding activations")
     q.add_argument("--png", help="render the posture to this PNG file")
     q.set_defaults(run=cmd_pose)
+    _optimize_parser(sub.add_parser("optimize", help="optimal excitation pattern: maximal or target-height jump"))
+    return p
 
-    o = sub.add_parser("optimize", help="optimal excitation pattern: maximal or target-height jump")
-    o.add_argument("--squat", type=_percent("--squat", 80, 130), default=100.0,
-                   help="start squat: BCM height in %% of the typical squat's (80..130, default 100)")
-    o.add_argument("--height", type=_percent("--height", 50, 100), default=100.0,
-                   help="jump height in %% of the maximal jump from that start (50..100, default 100 = maximal)")
-    o.add_argument("--optimizer", choices=["cma", "bremermann"], default="cma", help="default cma (CMA-ES)")
+
+def _simulate_parser(s: argparse.ArgumentParser) -> None:
+    s.add_argument("pattern", nargs="?", help="pattern JSON file (default: the built-in example)")
+    s.add_argument("--duration", type=_number("--duration", 0.0, MAX_DURATION_S, " s", lo_open=True),
+                   default=DEFAULT_DURATION_S, help=f"simulated time in s (default {DEFAULT_DURATION_S:g})")
+    s.add_argument("--json", action="store_true", help="print the jump metrics as JSON")
+    s.add_argument("--out", help="write trajectory.npz, summary.json and the other outputs here")
+    s.add_argument("--formats", help="comma-separated subset of the outputs to write")
+    s.add_argument("--fps", type=float, default=DEFAULT_FPS,
+                   help=f"animation frame rate of the BVH and glTF files (default {DEFAULT_FPS:g})")
+    s.set_defaults(run=cmd_simulate)
+
+
+def _optimize_parser(o: argparse.ArgumentParser) -> None:
+    _squat_option(o)
+    o.add_argument("--height", type=_number("--height", *HEIGHT_RANGE, " %"), default=100.0,
+                   help=f"jump height in %% of the maximal jump from that start ({HEIGHT_RANGE[0]:g}..{HEIGHT_RANGE[1]:g}, "
+                        "default 100 = maximal)")
+    o.add_argument("--optimizer", choices=list(OPTIMIZERS), default="cma",
+                   help="default cma: " + ", ".join(f"{k} ({v.label})" for k, v in OPTIMIZERS.items()))
     o.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
-    o.add_argument("--budget", type=int, default=None, help="simulations (default 2000)")
+    o.add_argument("--budget", type=int, default=DEFAULT_BUDGET, help=f"simulations (default {DEFAULT_BUDGET})")
     o.add_argument("--out", required=True,
                    help="pattern JSON to write; OUT.checkpoint.pkl lets an interrupted run resume")
     o.add_argument("--json", action="store_true", help="print the jump metrics of the result as JSON")
     o.add_argument("--max-height", type=float, default=None,
                    help="known maximal flight height (m) from that start, for --height < 100")
-    o.add_argument("--timing", choices=["maximal", "free"], default="maximal",
+    o.add_argument("--timing", choices=list(TIMINGS), default=DEFAULT_TIMING,
                    help="for --height < 100: keep the maximal pattern's onsets and offsets and search two "
-                        "amplitude gains, monoarticular and biarticular (default, as people jump lower), "
+                        "amplitude gains, monoarticular and biarticular (maximal, default: as people jump lower), "
                         "or search all 39 parameters (free)")
-    o.add_argument("--effort", choices=["activation", "force", "volume"], default="activation",
+    o.add_argument("--effort", choices=list(EFFORT_WEIGHTS), default=DEFAULT_EFFORT,
                    help="for --height < 100: the mean of the muscles' squared activations, every muscle "
                         "alike (activation, default), or weighted by each muscle's maximal force (force) or "
                         "by its volume, F_max x L_opt (volume)")
@@ -209,12 +219,10 @@ def parser() -> argparse.ArgumentParser:
                         "for a target height: the maximal pattern, with --timing free its magnitudes "
                         "scaled); with --timing maximal, the pattern whose timing is kept")
     o.add_argument("--no-restarts", action="store_true",
-                   help="CMA-ES, maximal jump: one run, never restarted from the start when it stalls "
-                        "(as the shipped patterns were found)")
+                   help="CMA-ES, maximal jump: one run, never restarted from the start when it stalls")
     o.add_argument("--threads", type=int, default=None, help="simulation threads (default: all cores)")
     o.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     o.set_defaults(run=cmd_optimize)
-    return p
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -10,11 +10,11 @@ before the onset means the muscle is never switched on: it is released at the on
 from __future__ import annotations
 
 import json
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
+from jumpsim.checks import number_in
 from jumpsim.model import GROUPS
 
 ONSET_RANGE_S = (0.0, 0.5)
@@ -28,11 +28,7 @@ class PatternError(ValueError):
 
 
 def _check(field: str, value, lo: float, hi: float) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise PatternError(f"{field} = {value!r}: must be a number in [{lo}, {hi}]")
-    if not lo <= value <= hi:
-        raise PatternError(f"{field} = {value!r}: out of range, allowed [{lo}, {hi}]")
-    return float(value)
+    return number_in(field, value, lo, hi, " s" if field.endswith("_s") else "", error=PatternError)
 
 
 @dataclass(frozen=True)

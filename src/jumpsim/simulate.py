@@ -19,6 +19,7 @@ import mujoco
 import numpy as np
 from mujoco import rollout
 
+from jumpsim.checks import number_in
 from jumpsim.model import body_outputs, body_weight_n, build, muscle_names
 from jumpsim.pattern import Pattern
 from jumpsim.pose import StartState, typical_squat
@@ -86,10 +87,8 @@ def _state_slices(model: mujoco.MjModel) -> dict[str, slice]:
 
 
 def _check_duration(duration: float, timestep: float) -> int:
-    if isinstance(duration, bool) or not isinstance(duration, (int, float)) or not np.isfinite(duration):
-        raise ValueError(f"duration = {duration!r}: must be a number of seconds in (0, {MAX_DURATION_S}]")
-    if not 0 < duration <= MAX_DURATION_S:
-        raise ValueError(f"duration = {duration!r} s: out of range, allowed (0, {MAX_DURATION_S}] s")
+    """The number of steps of a duration (s) in (0, MAX_DURATION_S]."""
+    duration = number_in("duration", duration, 0.0, MAX_DURATION_S, " s", lo_open=True)
     return max(2, int(round(duration / timestep)))
 
 

@@ -16,18 +16,19 @@ Formats (FORMATS) and the files each writes into out_dir:
 plus summary.json (the metrics, when given) and, when mp4, gif, png and plots are all chosen,
 report.html with all of them embedded. Animation files sample the jump at fps (120 Hz by default).
 
-Every file is written atomically (to a temporary name, then renamed), so an interrupted run never
-leaves a half-written file under its final name.
+Every file is written atomically (jumpsim.files), so an interrupted run never leaves a half-written
+file under its final name.
 """
 from __future__ import annotations
 
-import json
-import os
 import tempfile
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from jumpsim.checks import number_in
+from jumpsim.files import atomic_write, atomic_write_json, atomic_write_text
 from jumpsim.simulate import Trajectory
 
 FORMATS = ("npz", "bvh", "glb", "mot", "csv", "mp4", "gif", "png", "plots")
@@ -47,24 +48,6 @@ def parse_formats(text: str | None) -> set[str]:
         raise ExportError(f"--formats {text!r}: unknown format {unknown[0] if unknown else '(none)'}; "
                           f"allowed: {','.join(FORMATS)}")
     return chosen
-
-
-def atomic_write(path: Path, write) -> Path:
-    """Calls write(tmp_path) and renames the result to path."""
-    path = Path(path)
-    # the temporary name keeps the suffix: writers such as ffmpeg pick the container from it
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=path.suffix, dir=path.parent)
-    os.close(fd)
-    try:
-        write(Path(tmp))
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)   # mkstemp makes 0600; the final file gets the usual mode
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-    return path
 
 
 def _prepare(out_dir: Path) -> Path:
@@ -90,56 +73,81 @@ def write_outputs(traj: Trajectory, out_dir, formats: set[str] | None = None, me
     unknown = sorted(formats - set(FORMATS))
     if unknown:
         raise ExportError(f"unknown format {unknown[0]!r}; allowed: {','.join(FORMATS)}")
-    if isinstance(fps, bool) or not isinstance(fps, (int, float)) or not np.isfinite(fps) or not 0 < fps <= 1000:
-        raise ExportError(f"--fps {fps!r}: must be a frame rate in (0, 1000] Hz")
+    number_in("--fps", fps, 0, 1000, " Hz", lo_open=True, error=ExportError)
     out = _prepare(out_dir)
-    paths: dict = {}
     from jumpsim.model import build
-    model = model or build()
-    if "npz" in formats:
-        from jumpsim.metrics import segment_power
-        power = segment_power(traj, model)
-        arrays = {**traj.arrays(), "segment_power": np.stack(list(power.values()), axis=1),
-                  "segment_power_groups": np.array(list(power))}
-
-        def npz(tmp):
-            with open(tmp, "wb") as f:
-                np.savez_compressed(f, **arrays)
-        paths["npz"] = atomic_write(out / "trajectory.npz", npz)
-    if formats & {"bvh", "glb"}:
-        from jumpsim.export.motion import Motion
-        motion = Motion.from_trajectory(traj, fps, model)
-        if "bvh" in formats:
-            from jumpsim.export.bvh import bvh_text
-            text = bvh_text(motion, model)
-            paths["bvh"] = atomic_write(out / "jump.bvh", lambda tmp: tmp.write_text(text))
-        if "glb" in formats:
-            from jumpsim.export.gltf import write_glb
-            paths["glb"] = atomic_write(out / "jump.glb", lambda tmp: write_glb(tmp, motion, model))
-    if "mot" in formats:
-        from jumpsim.export import opensim
-        paths["mot"] = atomic_write(out / "coordinates.mot",
-                                    lambda tmp: tmp.write_text(opensim.motion_text(traj, model)))
-        paths["grf_mot"] = atomic_write(out / "grf.mot", lambda tmp: tmp.write_text(opensim.grf_text(traj)))
-        paths["external_loads"] = atomic_write(out / "grf_external_loads.xml",
-                                               lambda tmp: tmp.write_text(opensim.external_loads_xml("grf.mot")))
-    if "csv" in formats:
-        from jumpsim.export.tables import tables, write_csv
-        paths["csv"] = {name: atomic_write(out / f"{name}.csv", lambda tmp, c=cols, v=vals: write_csv(tmp, c, v))
-                        for name, (cols, vals) in tables(traj, model).items()}
+    job = _Job(traj, model or build(), out, fps)
+    paths: dict = {}
+    for writer in (_write_npz, _write_animation, _write_mot, _write_csv):
+        paths.update(writer(job, formats))
     if formats & {"mp4", "gif", "png"}:
-        paths.update(_write_pictures(traj, model, out, formats, progress, video_fps, gif_fps, size, filmstrip_dt))
+        paths.update(_write_pictures(traj, job.model, out, formats, progress, video_fps, gif_fps, size,
+                                     filmstrip_dt))
     if "plots" in formats:
         from jumpsim.export.plots import plot_all
-        paths["plots"] = plot_all(traj, model, out, atomic_write)
+        paths["plots"] = plot_all(traj, job.model, out, atomic_write)
     if metrics is not None:
-        paths["summary"] = atomic_write(out / "summary.json",
-                                        lambda tmp: tmp.write_text(json.dumps(metrics, indent=2) + "\n"))
+        paths["summary"] = atomic_write_json(out / "summary.json", metrics)
     if REPORT_FORMATS <= formats:
         from jumpsim.export.report import report_html
-        text = report_html(paths, metrics)
-        paths["report"] = atomic_write(out / "report.html", lambda tmp: tmp.write_text(text))
+        paths["report"] = atomic_write_text(out / "report.html", report_html(paths, metrics))
     return paths
+
+
+@dataclass
+class _Job:
+    """What every format's writer reads."""
+    traj: Trajectory
+    model: object
+    out: Path
+    fps: float
+
+
+def _write_npz(job: _Job, formats: set[str]) -> dict:
+    if "npz" not in formats:
+        return {}
+    from jumpsim.export.power import segment_power
+    power = segment_power(job.traj, job.model)
+    arrays = {**job.traj.arrays(), "segment_power": np.stack(list(power.values()), axis=1),
+              "segment_power_groups": np.array(list(power))}
+
+    def npz(tmp):
+        with open(tmp, "wb") as f:
+            np.savez_compressed(f, **arrays)
+    return {"npz": atomic_write(job.out / "trajectory.npz", npz)}
+
+
+def _write_animation(job: _Job, formats: set[str]) -> dict:
+    if not formats & {"bvh", "glb"}:
+        return {}
+    from jumpsim.export.motion import Motion
+    motion = Motion.from_trajectory(job.traj, job.fps, job.model)
+    paths = {}
+    if "bvh" in formats:
+        from jumpsim.export.bvh import bvh_text
+        paths["bvh"] = atomic_write_text(job.out / "jump.bvh", bvh_text(motion, job.model))
+    if "glb" in formats:
+        from jumpsim.export.gltf import write_glb
+        paths["glb"] = atomic_write(job.out / "jump.glb", lambda tmp: write_glb(tmp, motion, job.model))
+    return paths
+
+
+def _write_mot(job: _Job, formats: set[str]) -> dict:
+    if "mot" not in formats:
+        return {}
+    from jumpsim.export import opensim
+    return {"mot": atomic_write_text(job.out / "coordinates.mot", opensim.motion_text(job.traj, job.model)),
+            "grf_mot": atomic_write_text(job.out / "grf.mot", opensim.grf_text(job.traj)),
+            "external_loads": atomic_write_text(job.out / "grf_external_loads.xml",
+                                                opensim.external_loads_xml("grf.mot"))}
+
+
+def _write_csv(job: _Job, formats: set[str]) -> dict:
+    if "csv" not in formats:
+        return {}
+    from jumpsim.export.tables import tables, write_csv
+    return {"csv": {name: atomic_write(job.out / f"{name}.csv", lambda tmp, c=cols, v=vals: write_csv(tmp, c, v))
+                    for name, (cols, vals) in tables(job.traj, job.model).items()}}
 
 
 def _write_pictures(traj, model, out, formats, progress, video_fps, gif_fps, size, filmstrip_dt) -> dict:

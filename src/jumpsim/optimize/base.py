@@ -10,6 +10,7 @@ from typing import Callable
 import numpy as np
 from tqdm import tqdm
 
+from jumpsim.checks import integer_in
 from jumpsim.optimize.checkpoint import Checkpointer
 
 
@@ -24,15 +25,11 @@ class OptimizerResult:
 
 
 def check_budget(budget) -> int:
-    if isinstance(budget, bool) or not isinstance(budget, (int, np.integer)) or budget < 1:
-        raise ValueError(f"budget = {budget!r}: must be a positive integer number of evaluations")
-    return int(budget)
+    return integer_in("budget", budget, 1)
 
 
 def check_seed(seed) -> int:
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 0 <= seed < 2 ** 32:
-        raise ValueError(f"seed = {seed!r}: must be an integer in [0, 2**32)")
-    return int(seed)
+    return integer_in("seed", seed, 0, 2 ** 32 - 1)
 
 
 class Tracker:

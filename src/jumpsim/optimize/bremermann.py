@@ -33,6 +33,7 @@ import math
 
 import numpy as np
 
+from jumpsim.checks import integer_in, number_in
 from jumpsim.optimize.base import OptimizerResult, Tracker, check_budget, check_seed
 from jumpsim.optimize.checkpoint import Checkpointer
 
@@ -82,10 +83,8 @@ def minimize_bremermann(objective: Callable[[np.ndarray], np.ndarray], x0, lower
     most `budget` evaluations (x0 itself is the first). Resumes from `checkpointer` if it holds a
     state of the same problem."""
     budget, seed = check_budget(budget), check_seed(seed)
-    if isinstance(directions, bool) or not isinstance(directions, (int, np.integer)) or directions < 1:
-        raise ValueError(f"directions = {directions!r}: must be a positive integer")
-    if not (np.isfinite(s0) and S_MIN <= s0 <= S_MAX):
-        raise ValueError(f"s0 = {s0!r}: must be in [{S_MIN}, {S_MAX}]")
+    directions = integer_in("directions", directions, 1)
+    s0 = number_in("s0", s0, S_MIN, S_MAX)
     lower, upper = np.asarray(lower, float), np.asarray(upper, float)
     span = upper - lower
     to_x = lambda z: lower + z * span  # noqa: E731

@@ -1,19 +1,20 @@
-"""Atomic files and resumable optimizer state.
+"""Resumable optimizer state.
 
 A checkpoint is a pickle next to the output (``OUT.checkpoint.pkl``) holding the problem key (what
 is being optimized: objective, start squat, target, optimizer, seed, ...) and the optimizer's state
-at the end of its last complete iteration. Written atomically (a temporary file in the same
-directory, then ``os.replace``), so an interrupted write never leaves a broken checkpoint.
+at the end of its last complete iteration. Written atomically (jumpsim.files), so an interrupted
+write never leaves a broken checkpoint.
 
 Only load checkpoints you wrote yourself: unpickling runs code from the file.
 """
 from __future__ import annotations
 
-import json
 import os
 import pickle
-import tempfile
 from pathlib import Path
+
+from jumpsim.checks import integer_in
+from jumpsim.files import atomic_write_bytes
 
 CHECKPOINT_SUFFIX = ".checkpoint.pkl"
 FORMAT = 1
@@ -21,27 +22,6 @@ FORMAT = 1
 
 class CheckpointError(ValueError):
     """A checkpoint that cannot be resumed: unreadable, or of a different problem."""
-
-
-def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> None:
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
-
-
-def atomic_write_json(path: str | os.PathLike, doc) -> None:
-    atomic_write_bytes(path, (json.dumps(doc, indent=2) + "\n").encode())
 
 
 def checkpoint_path(out: str | os.PathLike) -> Path:
@@ -53,8 +33,7 @@ class Checkpointer:
     interruption; `load` returns a saved state of the same problem or None."""
 
     def __init__(self, path: str | os.PathLike | None, key: dict, every: int = 200):
-        if isinstance(every, bool) or not isinstance(every, int) or every < 1:
-            raise ValueError(f"checkpoint_every = {every!r}: must be a positive number of evaluations")
+        every = integer_in("checkpoint_every", every, 1)
         self.path = Path(path) if path is not None else None
         self.key = dict(key)
         self.every = every

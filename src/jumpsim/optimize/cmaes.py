@@ -23,6 +23,7 @@ from typing import Callable
 import cma
 import numpy as np
 
+from jumpsim.checks import integer_in, number_in
 from jumpsim.optimize.base import OptimizerResult, Tracker, check_budget, check_seed
 from jumpsim.optimize.checkpoint import Checkpointer
 
@@ -55,10 +56,8 @@ def check_stall(stall) -> tuple[int, float] | None:
         evaluations, tolerance = stall
     except (TypeError, ValueError):
         raise ValueError(f"stall = {stall!r}: must be None or (evaluations, tolerance)") from None
-    if isinstance(evaluations, bool) or not isinstance(evaluations, (int, np.integer)) or evaluations < 1 \
-            or not (np.isfinite(tolerance) and tolerance >= 0):
-        raise ValueError(f"stall = {stall!r}: evaluations must be a positive integer, tolerance finite and >= 0")
-    return int(evaluations), float(tolerance)
+    return (integer_in("stall evaluations", evaluations, 1),
+            number_in("stall tolerance", tolerance, 0.0, float("inf")))
 
 
 def stalled(run_best: list[tuple[int, float]], evaluations: int, tolerance: float) -> bool:
@@ -82,8 +81,7 @@ def minimize_cma(objective: Callable[[np.ndarray], np.ndarray], x0, lower, upper
     span = upper - lower
     n = len(lower)
     popsize = default_popsize(n) if popsize is None else popsize
-    if isinstance(popsize, bool) or not isinstance(popsize, (int, np.integer)) or popsize < 2:
-        raise ValueError(f"popsize = {popsize!r}: must be an integer >= 2")
+    popsize = integer_in("popsize", popsize, 2)
     if budget < popsize + 1:
         raise ValueError(f"budget = {budget}: CMA-ES needs at least popsize + 1 = {popsize + 1} evaluations")
     stall = check_stall(stall)

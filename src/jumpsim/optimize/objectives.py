@@ -6,22 +6,9 @@ MuJoCo's native threads through `simulate_many`). All scores are minimised and a
     scores = obj(X)                                 # X: (m, 39) pattern vectors -> (m,) scores
     TargetHeight(start, 0.3, space=MotorProgram(maximal))  # X: (m, 2) amplitude gains (space.py)
 
-Both ask for a jump a person would make, with limits on its form (FORM_LIMITS), each unit (deg,
-mm, ms) beyond a limit penalised as 1 cm of apex or 1 mm of height miss:
-  - the legs stay in their plane: off-sagittal excursion (metrics.off_sagittal_excursion_deg: hip
-    adduction, hip rotation, subtalar angle from the start squat) at most 10 deg; the body's
-    stabilizer (body.toml) already holds them, this keeps the search away from jumps that fight it;
-  - it lands upright: whole-body rotation over the flight (metrics.flight_rotation_deg) at most
-    10 deg. The apex alone rewards taking off with the trunk still swinging back (measured: 24 deg of
-    flight rotation, for 0.8 cm more flight than the upright jump's); a jumper who did so would
-    land on their back;
-  - it is a squat jump: the BCM sinks at most 2 mm before it rises (metrics.countermovement); a dip
-    makes it a countermovement jump, a different task (REFERENCE.md section 6).
-The maximal jump also finishes its hip extension before take-off, as the paper's does (MAXIMAL_FORM_LIMITS):
-  - the muscles' net hip moment stops extending at least 5 ms before take-off
-    (metrics.hip_push_lead_s), so the hip's work is done while the feet still push;
-  - it takes off with the hip no more flexed than a straight body: 8.5 deg, where gait2392's hip
-    zero puts the HAT's centre of mass behind the thigh's line (README).
+Both ask for a jump a person would make, with limits on its form (form.py: legs in their plane, an
+upright flight, no countermovement; for the maximal jump also the hip's extension finished before
+take-off), each unit (deg, mm, ms) beyond a limit penalised as 1 cm of apex or 1 mm of height miss.
 
 Robustness: if a simulation goes unstable (`SimulationError`), the batch is simulated again without
 the unstable patterns (simulations are independent and bit-identical in any batch), and the
@@ -35,10 +22,11 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from jumpsim.metrics import (apex_height, countermovement, flight_height, flight_rotation_deg,
-                             hip_flexion_at_takeoff_deg, hip_push_lead_s, off_sagittal_excursion_deg, takeoff_index)
+from jumpsim.checks import number_in
+from jumpsim.metrics import Analysis
 from jumpsim.model import build
 from jumpsim.muscles import MuscleTable
+from jumpsim.optimize.form import FORM_LIMITS, MAXIMAL_FORM_LIMITS, form_excess
 from jumpsim.optimize.space import FULL, FullSpace, MotorProgram
 from jumpsim.pattern import Pattern
 from jumpsim.simulate import DEFAULT_DURATION_S, SimulationError, Trajectory, simulate_many
@@ -52,12 +40,8 @@ SEARCH_TOLERANCE_M = 0.00099  # allowed in the search: least effort lies at the 
 PENALTY_PER_M = 1000.0       # 1 per mm of violation beyond the tolerance
 NO_TAKEOFF_REFERENCE_M = 3.0  # a BCM height no jump on the ground reaches (orders non-take-offs)
 TAKEOFF_WINDOW_MARGIN_S = 0.03  # MaxHeight's first window: the previous population's latest take-off + this
-FORM_LIMITS = {"off_sagittal_deg": 10.0, "flight_rotation_deg": 10.0, "countermovement_mm": 2.0}
-HIP_LEAD_S = 0.005  # the net hip moment stops extending at least this long before take-off
-MAXIMAL_FORM_LIMITS = FORM_LIMITS | {"hip_extending_late_ms": 0.0, "hip_at_takeoff_deg": 8.5}
 FORM_APEX_M_PER_UNIT = 0.01    # beyond a limit, per unit (deg, mm, ms): 1 cm of apex (maximal jump)
 FORM_MISS_M_PER_UNIT = 0.001   # or 1 mm of height miss (target height)
-FORM_PENALTY_CAP = 100.0       # units: keeps every penalised score better than an unstable one
 EFFORT_WEIGHTS = {"activation": lambda table: np.ones_like(table.f_max), "force": lambda table: table.f_max,
                   "volume": lambda table: table.f_max * table.l_opt}
 # the measure whose least effort cuts the biarticular muscles most at both shipped heights, as people
@@ -105,32 +89,6 @@ class Evaluation:
     flight_height_m: float
     effort: float | None = None
     form: dict | None = None  # the measures of its form, keys of FORM_LIMITS or MAXIMAL_FORM_LIMITS
-
-
-def _hip_extending_late_ms(traj: Trajectory, model: mujoco.MjModel) -> float:
-    lead = hip_push_lead_s(traj, model, HIP_LEAD_S)
-    return 0.0 if lead is None else 1000.0 * (HIP_LEAD_S - lead)  # None: never took off, scored by its height
-
-
-def _hip_at_takeoff_deg(traj: Trajectory, model: mujoco.MjModel) -> float:
-    angle = hip_flexion_at_takeoff_deg(traj, model)
-    return 0.0 if angle is None else angle
-
-
-FORM_MEASURES = {
-    "off_sagittal_deg": lambda traj, model: off_sagittal_excursion_deg(traj),
-    "flight_rotation_deg": lambda traj, model: flight_rotation_deg(traj),
-    "countermovement_mm": lambda traj, model: 1000.0 * countermovement(traj),
-    "hip_extending_late_ms": _hip_extending_late_ms,
-    "hip_at_takeoff_deg": _hip_at_takeoff_deg,
-}
-
-
-def form_excess(traj: Trajectory, model: mujoco.MjModel, limits: dict) -> tuple[dict, float]:
-    """The form measures named in `limits` and their summed excess over those limits, capped."""
-    measured = {k: FORM_MEASURES[k](traj, model) for k in limits}
-    excess = sum(max(measured[k] - limit, 0.0) for k, limit in limits.items())
-    return measured, min(excess, FORM_PENALTY_CAP)
 
 
 class JumpObjective:
@@ -193,17 +151,17 @@ class MaxHeight(JumpObjective):
         (simulate_many: the window never changes a trajectory, so neither does it a score)."""
         trajs = simulate_robust(patterns, self.start, self.duration, self.model, self.nthread, until_takeoff=True,
                                 window_s=self.window_s)
-        ends = [t.time[-1] for t in trajs if t is not None and takeoff_index(t) is not None]
+        ends = [t.time[-1] for t in trajs if t is not None and Analysis(t, self.model).takeoff_index is not None]
         self.window_s = max(ends) + TAKEOFF_WINDOW_MARGIN_S if ends else None
         return trajs
 
     def score_trajectory(self, traj):
         if traj is None:
             return Evaluation(UNSTABLE_SCORE_MAX, False, False, float("nan"), 0.0)
-        apex = apex_height(traj)
-        form, excess = form_excess(traj, self.model, MAXIMAL_FORM_LIMITS)
-        return Evaluation(-apex + FORM_APEX_M_PER_UNIT * excess, True, takeoff_index(traj) is not None,
-                          apex, flight_height(traj), form=form)
+        jump = Analysis(traj, self.model)
+        form, excess = form_excess(jump, MAXIMAL_FORM_LIMITS)
+        return Evaluation(-jump.apex_m + FORM_APEX_M_PER_UNIT * excess, True, jump.takeoff is not None,
+                          jump.apex_m, jump.flight_height_m, form=form)
 
     def describe(self, score):
         return f"apex {-score:.4f} m" if score < UNSTABLE_SCORE_MAX else "unstable"
@@ -239,9 +197,7 @@ class TargetHeight(JumpObjective):
 
     def __init__(self, start, flight_height_m: float, effort: str = DEFAULT_EFFORT, **kwargs):
         super().__init__(start, **kwargs)
-        if not (np.isfinite(flight_height_m) and flight_height_m > 0):
-            raise ValueError(f"flight_height_m = {flight_height_m!r}: must be a positive number of metres")
-        self.target = float(flight_height_m)
+        self.target = number_in("flight_height_m", flight_height_m, 0.0, float("inf"), " m", lo_open=True)
         weights = EFFORT_WEIGHTS[check_effort(effort)](MuscleTable.of(self.model))
         self.weights = weights / weights.sum()
         # worse than any simulated miss: no take-off (< H + 3 m) plus the capped form penalty (0.1 m)
@@ -265,16 +221,14 @@ class TargetHeight(JumpObjective):
         if traj is None:
             return Evaluation(self.unstable_score, False, False, float("nan"), 0.0)
         effort = self.effort(traj)
-        took_off = takeoff_index(traj) is not None
-        if took_off:
-            flight = flight_height(traj)
-            h_equivalent = flight
-        else:
-            flight = 0.0
-            h_equivalent = -(NO_TAKEOFF_REFERENCE_M - float(traj.bcm_pos[:, 2].max()))
-        form, excess = form_excess(traj, self.model, FORM_LIMITS)
+        jump = Analysis(traj, self.model)
+        took_off = jump.takeoff_index is not None
+        # a jump that never takes off counts as this far below the ground: ordered by how high it got
+        h_equivalent = jump.flight_height_m if took_off else -(NO_TAKEOFF_REFERENCE_M - float(traj.bcm_pos[:, 2].max()))
+        form, excess = form_excess(jump, FORM_LIMITS)
         miss = abs(h_equivalent - self.target) + FORM_MISS_M_PER_UNIT * excess
-        return Evaluation(self._penalised(effort, miss), True, took_off, apex_height(traj), flight, effort, form)
+        return Evaluation(self._penalised(effort, miss), True, took_off, jump.apex_m, jump.flight_height_m, effort,
+                          form)
 
     def feasible(self, score: float) -> bool:
         return score <= self.duration

@@ -1,0 +1,137 @@
+"""A search plan: what one optimization runs (objective and its space, start point, step) and what
+identifies it (the checkpoint key) and describes it (the provenance), both built from the plan once.
+
+    plan = plan_search(request, max_pattern)   # max_pattern: the squat's maximal jump, if it needs one
+    plan.key(), plan.provenance(result, flight_height_m), plan.description(result)
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+import jumpsim
+from jumpsim.model import build
+from jumpsim.optimize.base import OptimizerResult
+from jumpsim.optimize.objectives import MaxHeight, TargetHeight, simulate_robust
+from jumpsim.optimize.optimizers import OPTIMIZERS
+from jumpsim.optimize.request import Request
+from jumpsim.optimize.space import FULL, MotorProgram
+from jumpsim.optimize import starts
+from jumpsim.pattern import Pattern
+from jumpsim.pose import start_state
+
+GIVEN_LABEL = "given pattern"
+
+
+@dataclass
+class SearchPlan:
+    request: Request
+    objective: MaxHeight | TargetHeight   # scores points of objective.space
+    x0: np.ndarray                        # the start point, in objective.space
+    start_label: str
+    refine: bool = False                  # x0 is already a good jump: small first steps (CMA-ES)
+    max_height_m: float | None = None     # the maximal flight height a target height scales
+
+    @property
+    def optimizer(self):
+        return OPTIMIZERS[self.request.optimizer]
+
+    @property
+    def target(self) -> float | None:
+        return getattr(self.objective, "target", None)
+
+    def key(self) -> dict:
+        """What makes two searches the same search (a checkpoint resumes only its own)."""
+        r, space = self.request, self.objective.space
+        key = {"objective": self.objective.name, "squat_percent": r.squat_percent, "height_percent": r.height_percent,
+               "target_flight_height_m": self.target, "optimizer": r.optimizer, "seed": r.seed,
+               "duration": r.duration, "space": space.name, "x0": self.x0.tolist(), "version": jumpsim.__version__,
+               **self.optimizer.settings(self)}
+        if self.target is not None:
+            key["effort"] = r.effort
+        if isinstance(space, MotorProgram):
+            key["program"] = space.program.vector().tolist()
+        return key
+
+    def provenance(self, result: OptimizerResult, flight_height_m: float) -> dict:
+        r = self.request
+        prov = {"objective": self.objective.name, "squat_percent": r.squat_percent, "height_percent": r.height_percent,
+                "optimizer": r.optimizer, "seed": r.seed, "evaluations": result.evaluations, "start": self.start_label,
+                "flight_height_m": flight_height_m, "version": jumpsim.__version__}
+        settings = self.optimizer.settings(self)
+        if "sigma0" in settings:
+            prov["sigma0"] = settings["sigma0"]  # CMA-ES's initial step, normalised (cmaes.py)
+        if settings.get("stall") is not None:
+            prov["restarts"] = result.restarts  # evaluations at which a new run began
+        if self.target is not None:
+            prov.update(target_flight_height_m=self.target, timing=r.timing, effort=r.effort,
+                        **self.objective.space.describe(result.x))
+        return prov
+
+    def description(self, result: OptimizerResult) -> str:
+        r = self.request
+        if self.target is None:
+            what = f"Maximal jump from the {r.squat_percent:g}% squat"
+        else:
+            what = (f"Least-effort jump to {r.height_percent:g}% of the maximal flight height ({self.target:.4f} m of "
+                    f"{self.max_height_m:.4f} m) from the {r.squat_percent:g}% squat")
+            gains = self.objective.space.describe(result.x).get("gains")
+            if gains:
+                what += ", the maximal pattern's timing with amplitudes x " + ", ".join(
+                    f"{g:.3f} ({group})" for group, g in gains.items())
+        restarted = f", restarted after {', '.join(map(str, result.restarts))}" if result.restarts else ""
+        return (f"{what}: {self.optimizer.label}, seed {r.seed}, {result.evaluations} simulations of "
+                f"{r.duration:g} s{restarted}.")
+
+
+def needs_maximal_pattern(request: Request) -> bool:
+    """A lower jump needs its squat's maximal pattern: for its flight height if not given, and as the
+    motor program whose timing it keeps if no other is given."""
+    return not request.maximal and (request.max_height_m is None or
+                                    (request.timing == "maximal" and request.x0 is None))
+
+
+def plan_search(request: Request, max_pattern: Pattern | None = None) -> SearchPlan:
+    """The plan of a request; `max_pattern` is the squat's maximal pattern where needs_maximal_pattern."""
+    model = build()
+    start = start_state(request.squat_percent, model)
+    settings = dict(duration=request.duration, model=model, nthread=request.nthread)
+    if request.maximal:
+        objective = MaxHeight(start, **settings)
+        if request.x0 is not None:
+            return SearchPlan(request, objective, request.x0.vector(), request.x0_label or GIVEN_LABEL)
+        pattern, label = starts.default_max_start(request.squat_percent, objective)
+        return SearchPlan(request, objective, pattern.vector(), label, refine=label != starts.NAIVE_LABEL)
+    max_height = request.max_height_m or maximal_flight_height(max_pattern, start, settings)
+    space, x0, label = _target_start(request, max_pattern)
+    objective = TargetHeight.from_percent(start, request.height_percent, max_height, effort=request.effort,
+                                          space=space, **settings)
+    return SearchPlan(request, objective, x0, label, max_height_m=max_height)
+
+
+def maximal_flight_height(pattern: Pattern, start, settings: dict) -> float:
+    """The flight height (m) of a maximal pattern from its start, scored as the maximal search scores it."""
+    traj = simulate_robust([pattern], start, settings["duration"], settings["model"], 0)[0]
+    if traj is None:
+        raise RuntimeError("the maximal-jump pattern's simulation went unstable")
+    height = MaxHeight(start, **settings).score_trajectory(traj).flight_height_m
+    if height <= 0:
+        raise RuntimeError(f"the maximal-jump pattern does not take off within the {settings['duration']:g} s "
+                           "simulated: no target height to scale")
+    return height
+
+
+def _target_start(request: Request, max_pattern: Pattern | None) -> tuple:
+    """The space, start point and its label of a lower jump's search."""
+    gain = request.height_percent / 100.0
+    given = request.x0_label or GIVEN_LABEL
+    if request.timing == "maximal":
+        space = MotorProgram(request.x0 or max_pattern)
+        label = f"{given if request.x0 is not None else 'the maximal pattern'}: its timing, amplitudes x {gain:g}"
+        return space, np.full(space.size, gain), label
+    if request.x0 is not None:
+        return FULL, request.x0.vector(), given
+    base = max_pattern or starts.shipped_max_pattern(request.squat_percent) or starts.naive_start()
+    return FULL, Pattern(base.onset, base.offset, base.magnitude * gain).vector(), \
+        f"maximal pattern, magnitudes x {gain:g}"

@@ -1,0 +1,93 @@
+"""What an optimization is asked for: the validated inputs of `optimize`, checked in one place.
+
+    request = Request(squat_percent=95, height_percent=60, seed=1)   # ValueError naming a bad field
+    request.maximal_stage()   # the maximal jump from the same squat, which a lower jump scales
+
+A Request is a plain frozen value (picklable), so a grid of them can be sent to worker processes.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+from jumpsim.checks import integer_in, number_in, one_of
+from jumpsim.optimize.objectives import DEFAULT_EFFORT, check_effort
+from jumpsim.optimize.optimizers import OPTIMIZERS
+from jumpsim.pattern import Pattern
+from jumpsim.pose import SQUAT_PERCENT_RANGE
+from jumpsim.simulate import DEFAULT_DURATION_S, MAX_DURATION_S
+
+SQUAT_RANGE = SQUAT_PERCENT_RANGE
+HEIGHT_RANGE = (50.0, 100.0)
+TIMINGS = ("maximal", "free")  # of a target-height search: the maximal pattern's motor program, or free
+DEFAULT_TIMING = "maximal"
+DEFAULT_BUDGET = 2000
+DEFAULT_CHECKPOINT_EVERY = 200
+MIN_DURATION_S = 0.05
+MAX_FLIGHT_HEIGHT_M = 3.0
+
+
+@dataclass(frozen=True)
+class Request:
+    """An optimal pattern from a `squat_percent` start (80..130) for a jump of `height_percent`
+    (50..100) of the maximal one.
+
+    optimizer: a name of OPTIMIZERS; seed: its random seed; budget: simulations.
+    timing (target heights): "maximal" searches the two amplitude gains of the maximal pattern's
+    motor program (space.MotorProgram: its onsets and offsets kept, as people do), "free" all 39
+    parameters. effort (target heights): the muscle weights of the effort (objectives.EFFORT_WEIGHTS).
+    max_height_m: the maximal flight height (m) from that start, if known (else it is simulated).
+    nthread: simulation threads (None: all cores). popsize (CMA-ES), directions (Bremermann) and
+    restarts (CMA-ES restarts a stalled maximal search) tune the optimizers.
+    x0 overrides the start: of a maximal search (default: starts.default_max_start), of a "free"
+    search (default: the maximal pattern, magnitudes x height/100), or the program of a
+    "maximal"-timing search (default: the maximal pattern); x0_label names it in the provenance."""
+    squat_percent: float = 100.0
+    height_percent: float = 100.0
+    optimizer: str = "cma"
+    seed: int = 0
+    budget: int = DEFAULT_BUDGET
+    timing: str = DEFAULT_TIMING
+    effort: str = DEFAULT_EFFORT
+    max_height_m: float | None = None
+    duration: float = DEFAULT_DURATION_S
+    nthread: int | None = None
+    popsize: int | None = None
+    directions: int = 1
+    restarts: bool = True
+    checkpoint_every: int = DEFAULT_CHECKPOINT_EVERY
+    x0: Pattern | None = None
+    x0_label: str | None = None
+
+    def __post_init__(self):
+        checked = {
+            "squat_percent": number_in("squat_percent", self.squat_percent, *SQUAT_RANGE, "%"),
+            "height_percent": number_in("height_percent", self.height_percent, *HEIGHT_RANGE, "%"),
+            "optimizer": one_of("optimizer", self.optimizer, tuple(OPTIMIZERS)),
+            "timing": one_of("timing", self.timing, TIMINGS),
+            "effort": check_effort(self.effort),
+            "seed": integer_in("seed", self.seed, 0, 2 ** 32 - 1),
+            "budget": integer_in("budget", self.budget, 1),
+            "duration": number_in("duration", self.duration, MIN_DURATION_S, MAX_DURATION_S, " s"),
+            "directions": integer_in("directions", self.directions, 1),
+            "checkpoint_every": integer_in("checkpoint_every", self.checkpoint_every, 1),
+            "restarts": one_of("restarts", self.restarts, (True, False)),
+        }
+        if self.max_height_m is not None:
+            checked["max_height_m"] = number_in("max_height_m", self.max_height_m, 0.0, MAX_FLIGHT_HEIGHT_M, " m",
+                                                lo_open=True)
+        if self.nthread is not None:
+            checked["nthread"] = integer_in("nthread", self.nthread, 0)
+        if self.popsize is not None:
+            checked["popsize"] = integer_in("popsize", self.popsize, 2)
+        if self.x0 is not None and not isinstance(self.x0, Pattern):
+            raise ValueError(f"x0 = {self.x0!r}: must be a Pattern (or None)")
+        for name, value in checked.items():
+            object.__setattr__(self, name, value)
+
+    @property
+    def maximal(self) -> bool:
+        return self.height_percent >= 100.0
+
+    def maximal_stage(self) -> "Request":
+        """The maximal jump from the same squat with the same optimizer settings and no given start."""
+        return replace(self, height_percent=100.0, x0=None, x0_label=None, max_height_m=None)
