@@ -103,6 +103,9 @@ def test_target_height_run_writes_pattern_with_provenance(tmp_path):
     assert prov["effort"] == DEFAULT_EFFORT == "activation"
     assert set(prov["gains"]) == {"monoarticular", "biarticular"} and prov["start"].endswith("amplitudes x 0.6")
     Pattern.from_dict(doc)
+    plain = tmp_path / "plain"
+    plain.write_text("")
+    assert out.stat().st_mode == plain.stat().st_mode  # the umask's mode, not mkstemp's 0600
 
 
 def start_candidate_scores(squat: float, duration: float) -> dict[str, float]:
