@@ -7,9 +7,8 @@ the bounds. Every random number comes from one numpy Generator seeded with `seed
 pycma's `randn`; numpy's global random state is not used), so a seed reproduces a run bit for bit,
 and the whole population of a generation is evaluated in one batched call.
 
-Restarts (`stall`): a run that settles in a local optimum stays there (measured on the maximal
-jump from the naive start: 2 of 8 seeds stalled at apex 1.35 and 1.39 m while the others passed 1.45 m).
-With stall = (evaluations, tolerance), when the current run's best has improved by less than
+Restarts (`stall`): a run that settles in a local optimum stays there (some seeds of the maximal
+jump from the naive start do; docs/optimal-jumps.md). With stall = (evaluations, tolerance), when the current run's best has improved by less than
 `tolerance` over its last `evaluations` evaluations, or pycma stops it, a new run starts from x0 with
 sigma0, the same population size and the random stream continued: an independent restart (as in
 IPOP-CMA-ES, Auger & Hansen 2005, without its growing population, which costs more evaluations
@@ -29,9 +28,7 @@ from jumpsim.optimize.checkpoint import Checkpointer
 
 DEFAULT_SIGMA0 = 0.15  # in normalised coordinates (a fraction of each parameter's range)
 # From a start that is already a good jump (a shipped optimum or a blend of two) a step of 0.15
-# leaves its basin: 2000 simulations from the 95%, 85% and 105% squats' blend starts (apex 1.4787,
-# 1.4263, 1.4396 m) found nothing better, while 0.05 reached 1.4857, 1.4677, 1.4396 and 0.02
-# reached 1.4869, 1.4709, 1.4407 m.
+# leaves its basin and finds nothing better; small steps refine it (docs/optimal-jumps.md).
 REFINE_SIGMA0 = 0.02
 
 

@@ -138,9 +138,9 @@ class MaxHeight(JumpObjective):
     UNSTABLE_SCORE_MAX (+1), worse than any simulated pattern (apex > 0.5 m, penalty <= 1 m)."""
     name = "max_height"
     window_s: float | None = None  # the first simulation window of the next population
-    # CMA-ES restarts a run whose best apex rose less than 1 mm in its last 2000 simulations: on the
-    # naive start the runs that reached 99% of the best known apex rose faster until they did; the
-    # 2 of 8 that stalled rose less from 7300-8200 on (bench/optimize.py, docs/optimal-jumps.md)
+    # CMA-ES restarts a run whose best apex rose less than 1 mm in its last 2000 simulations: from the
+    # naive start the runs that reach 99% of the best known apex rise faster until they do, the
+    # stalled ones slower (bench/optimize.py, docs/optimal-jumps.md)
     restart_stall = (2000, 0.001)
 
     def simulate(self, patterns):
@@ -179,7 +179,7 @@ class TargetHeight(JumpObjective):
     with one specific tension F_max is proportional to PCSA, so F_max * L_opt is to the muscle's
     volume, which metabolic cost scales with. The default is the one of the three that reproduces
     people's lower jumps: with the maximal timing its least effort cuts the biarticular muscles most
-    at 75% and at 50% (gains 0.866/0.793 and 0.752/0.624; F_max weights: 0.861/0.817 and 0.748/0.642).
+    at 75% and at 50% of the height, where F_max weights cut them too little (docs/optimal-jumps.md).
     A fixed window matters: integrated only up to take-off, effort would reward short, intense
     push-offs, which is not how people jump lower (van Zandwijk et al. 2000: the same relative
     timing, lower amplitudes).
