@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
+from jumpsim.checks import number_in
 from jumpsim.model import build
 from jumpsim.simulate import Trajectory
 
@@ -25,8 +26,7 @@ MJ_TO_YUP = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]])
 
 def sample_times(duration: float, fps: float) -> np.ndarray:
     """Frame times 0, 1/fps, ... up to duration (inclusive to within a microsecond)."""
-    if not (isinstance(fps, (int, float)) and np.isfinite(fps) and fps > 0):
-        raise ValueError(f"fps = {fps!r}: must be a positive number of frames per second")
+    fps = number_in("fps", fps, 0.0, float("inf"), " Hz", lo_open=True)
     n = int(np.floor(duration * fps + 1e-6)) + 1
     return np.arange(n) / float(fps)
 
