@@ -1,7 +1,8 @@
 """The command line: thin layers over the library.
 
     jumpsim model --json
-    jumpsim simulate [PATTERN.json] [--duration S] [--json] [--out DIR]
+    jumpsim simulate [PATTERN.json] [--duration S] [--json] [--out DIR] [--formats F,...] [--fps N]
+                     [--bvh-units m|cm]
     jumpsim pose --squat P [--json] [--png FILE]
     jumpsim optimize --squat P --height H --optimizer cma|bremermann --seed S [--budget N]
                      [--timing maximal|free] [--effort activation|force|volume] [--start PATTERN.json]
@@ -70,17 +71,21 @@ def cmd_model(args) -> int:
 def cmd_simulate(args) -> int:
     pattern = _read_pattern(args.pattern)
     from jumpsim.export import ExportError, parse_formats, write_outputs
+    from jumpsim.export.bvh import check_units
     from jumpsim.metrics import metrics
     from jumpsim.simulate import simulate
     try:
         formats = parse_formats(args.formats)
-    except ExportError as err:
+        if args.bvh_units is not None:
+            check_units(args.bvh_units)
+    except ValueError as err:      # an ExportError is one too
         raise UsageError(str(err)) from err
     traj = simulate(pattern, duration=args.duration)
     summary = metrics(traj).to_dict()
     if args.out:
         try:
-            write_outputs(traj, args.out, formats, metrics=summary, fps=args.fps)
+            write_outputs(traj, args.out, formats, metrics=summary, fps=args.fps,
+                          bvh_units=args.bvh_units)
         except ExportError as err:
             raise UsageError(str(err)) from err
     if args.json:
@@ -173,6 +178,9 @@ def parser() -> argparse.ArgumentParser:
     s.add_argument("--out", help="write trajectory.npz, summary.json and the other outputs here")
     s.add_argument("--formats", help="comma-separated subset of the outputs to write")
     s.add_argument("--fps", type=float, default=120.0, help="animation frame rate of the BVH and glTF files (default 120)")
+    s.add_argument("--bvh-units", metavar="m|cm", default=None,
+                   help="length unit of the BVH file: m (default; Blender reads it at true size) or cm "
+                        "(Maya's and MotionBuilder's working unit)")
     s.set_defaults(run=cmd_simulate)
 
     q = sub.add_parser("pose", help="a start squat in static equilibrium")

@@ -1,12 +1,13 @@
 """What people take away from a jump: files written from a Trajectory.
 
     from jumpsim.export import write_outputs
-    paths = write_outputs(traj, out_dir, formats={"bvh", "glb"}, metrics=m.to_dict(), fps=120)
+    paths = write_outputs(traj, out_dir, formats={"bvh", "glb"}, metrics=m.to_dict(), fps=120, bvh_units="m")
 
 Formats (FORMATS) and the files each writes into out_dir:
     npz    trajectory.npz                    every array of the Trajectory, and segment_power (n, 4) W
-    bvh    jump.bvh                          skeleton animation (Y up, cm, Z-X-Y Euler), see export.bvh
-    glb    jump.glb                          glTF 2.0 binary, node per segment, see export.gltf
+    bvh    jump.bvh                          skeleton animation (Y up, m or cm, Z-X-Y Euler), see export.bvh
+    glb    jump.glb                          glTF 2.0 binary: one armature (the BVH's joints and the
+                                             arms), one skinned mesh, one animation, see export.gltf
     mot    coordinates.mot, grf.mot, grf_external_loads.xml   OpenSim (gait2392 names), see export.opensim
     csv    coordinates.csv, bcm.csv, grf.csv, muscles.csv     tables with units, see export.tables
     mp4    jump.mp4                          real-time video, side view
@@ -81,9 +82,11 @@ def _prepare(out_dir: Path) -> Path:
 def write_outputs(traj: Trajectory, out_dir, formats: set[str] | None = None, metrics: dict | None = None,
                   fps: float = 120.0, progress: bool = True, *, video_fps: float | None = None,
                   gif_fps: float | None = None, size: tuple[int, int] | None = None,
-                  filmstrip_dt: float | None = None, model=None) -> dict:
+                  filmstrip_dt: float | None = None, model=None, bvh_units: str | None = None) -> dict:
     """Writes the chosen formats and summary.json (the metrics) into out_dir; returns the paths by format
-    ("plots" maps plot names to their PNG and SVG). fps: the animation rate of bvh and glb.
+    ("plots" maps plot names to their PNG and SVG). fps: the animation rate of bvh and glb;
+    bvh_units: "m" (the default, export.bvh.DEFAULT_UNITS: Blender's unit) or "cm" (Maya's and
+    MotionBuilder's).
     video_fps / gif_fps / size (width, height) / filmstrip_dt: rendering settings (defaults in
     export.render: 50 fps, 25 fps, 960x720, 25 ms)."""
     formats = set(FORMATS) if formats is None else set(formats)
@@ -92,6 +95,11 @@ def write_outputs(traj: Trajectory, out_dir, formats: set[str] | None = None, me
         raise ExportError(f"unknown format {unknown[0]!r}; allowed: {','.join(FORMATS)}")
     if isinstance(fps, bool) or not isinstance(fps, (int, float)) or not np.isfinite(fps) or not 0 < fps <= 1000:
         raise ExportError(f"--fps {fps!r}: must be a frame rate in (0, 1000] Hz")
+    from jumpsim.export.bvh import DEFAULT_UNITS, bvh_text, check_units
+    try:
+        bvh_units = check_units(DEFAULT_UNITS if bvh_units is None else bvh_units)
+    except ValueError as err:
+        raise ExportError(str(err)) from None
     out = _prepare(out_dir)
     paths: dict = {}
     from jumpsim.model import build
@@ -110,8 +118,7 @@ def write_outputs(traj: Trajectory, out_dir, formats: set[str] | None = None, me
         from jumpsim.export.motion import Motion
         motion = Motion.from_trajectory(traj, fps, model)
         if "bvh" in formats:
-            from jumpsim.export.bvh import bvh_text
-            text = bvh_text(motion, model)
+            text = bvh_text(motion, model, bvh_units)
             paths["bvh"] = atomic_write(out / "jump.bvh", lambda tmp: tmp.write_text(text))
         if "glb" in formats:
             from jumpsim.export.gltf import write_glb

@@ -1,11 +1,14 @@
 """BVH (Biovision hierarchy) for Blender, Maya and MotionBuilder.
 
 Conventions, stated once: Y up, X anterior, Z to the subject's right (OpenSim's ground frame);
-centimetres; the root (pelvis) has channels Xposition Yposition Zposition Zrotation Xrotation Yrotation,
+metres by default (Blender reads BVH units as its own, metres; Maya and MotionBuilder work in
+centimetres: units="cm"); the root (pelvis) has channels Xposition Yposition Zposition Zrotation Xrotation Yrotation,
 every other joint Zrotation Xrotation Yrotation, degrees, intrinsic order (a vertex v of a joint is
 moved by Rz Rx Ry v), the same Z-X-Y order as gait2392's hip and pelvis coordinates. The rest pose
 (all angles 0) is the model's reference pose: upright, legs straight. The lumbar joint is locked at 0
-(its channels stay 0); the head top and toe tips are end sites.
+(its channels stay 0); the head top and toe tips are end sites. The frame time is written with
+every digit of 1 / fps (as the shortest text that reads back as the same double), so that a reader
+computing the rate as 1 / frame time gets the rate exactly: 120, not 120.00005.
 """
 from __future__ import annotations
 
@@ -17,14 +20,22 @@ from scipy.spatial.transform import Rotation
 from jumpsim.export.motion import MJ_TO_YUP, Motion
 from jumpsim.export.skeleton import Skeleton
 
-UNITS_PER_M = 100.0  # centimetres
+UNITS_PER_M = {"m": 1.0, "cm": 100.0}
+DEFAULT_UNITS = "m"
 
 
 def _fmt(v) -> str:
     return " ".join(f"{x:.6f}" for x in v)
 
 
-def bvh_text(motion: Motion, model) -> str:
+def check_units(units) -> str:
+    if units not in UNITS_PER_M:
+        raise ValueError(f"--bvh-units {units!r}: allowed {', '.join(UNITS_PER_M)}")
+    return units
+
+
+def bvh_text(motion: Motion, model, units: str = DEFAULT_UNITS) -> str:
+    scale = UNITS_PER_M[check_units(units)]
     sk = Skeleton(model)
     C = MJ_TO_YUP
     pos, rot = sk.frames(motion)
@@ -37,7 +48,7 @@ def bvh_text(motion: Motion, model) -> str:
         ind = "  " * depth
         lines.append(f"{ind}{'ROOT' if b.parent < 0 else 'JOINT'} {b.name}")
         lines.append(f"{ind}{{")
-        lines.append(f"{ind}  OFFSET {_fmt(C @ b.offset * UNITS_PER_M)}")
+        lines.append(f"{ind}  OFFSET {_fmt(C @ b.offset * scale)}")
         if b.parent < 0:
             lines.append(f"{ind}  CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation")
         else:
@@ -46,7 +57,7 @@ def bvh_text(motion: Motion, model) -> str:
             write(c, depth + 1)
         if b.end_site is not None:
             lines.extend([f"{ind}  End Site", f"{ind}  {{",
-                          f"{ind}    OFFSET {_fmt(C @ b.end_site * UNITS_PER_M)}", f"{ind}  }}"])
+                          f"{ind}    OFFSET {_fmt(C @ b.end_site * scale)}", f"{ind}  }}"])
         lines.append(f"{ind}}}")
 
     lines.append("HIERARCHY")
@@ -66,13 +77,13 @@ def bvh_text(motion: Motion, model) -> str:
         euler = Rotation.from_matrix(local).as_euler("ZXY", degrees=True)
         euler = np.degrees(np.unwrap(np.radians(euler), axis=0))
         if b.parent < 0:
-            cols.append(pos[:, i] @ C.T * UNITS_PER_M)
+            cols.append(pos[:, i] @ C.T * scale)
         cols.append(euler)
     values = np.hstack(cols)
-    lines += ["MOTION", f"Frames: {len(motion)}", f"Frame Time: {1.0 / motion.fps:.8f}"]
+    lines += ["MOTION", f"Frames: {len(motion)}", f"Frame Time: {float(1.0 / motion.fps)!r}"]
     lines += [" ".join(f"{x:.5f}" for x in row) for row in values]
     return "\n".join(lines) + "\n"
 
 
-def write_bvh(path: Path, motion: Motion, model) -> None:
-    Path(path).write_text(bvh_text(motion, model))
+def write_bvh(path: Path, motion: Motion, model, units: str = DEFAULT_UNITS) -> None:
+    Path(path).write_text(bvh_text(motion, model, units))

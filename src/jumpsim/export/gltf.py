@@ -1,9 +1,19 @@
-"""glTF 2.0 binary (.glb): one node per segment (the MuJoCo bodies, in their parent-child hierarchy),
-one animation with a translation and a rotation channel per node (linear interpolation, frames at the
-Motion's rate), and simple meshes (the model's capsules and head sphere, triangulated).
+"""glTF 2.0 binary (.glb) skinned for animators: one armature, one skinned mesh, one animation.
 
-glTF axes: +Y up, +Z forward (the subject's anterior), +X the subject's left; metres. A node's
-translation/rotation are its body frame relative to its parent's body frame.
+    write_glb(path, motion, model)
+
+Joints: the BVH's skeleton (export.skeleton: the pelvis root, lumbar, and per leg hip, knee, ankle,
+subtalar, mtp), plus arm_l and arm_r at the shoulders, children of lumbar and never animated (the
+arms stay on the hips). One mesh, "jumper", with a single primitive: the model's capsules and
+spheres triangulated, every vertex bound rigidly (weight 1) to the joint its segment moves with
+(the thigh to hip, the shank to knee, the foot to subtalar, the toes to mtp, the pelvis to pelvis,
+trunk and head to lumbar, each arm to its arm joint), coloured by side (COLOR_0: left blue, right
+orange). The bind pose, which is also every joint node's rest transform, is the model's reference
+pose: upright, legs straight, the feet's contact points on the ground. One animation, "jump": the
+root's translation and every BVH joint's rotation, linear, at the Motion's frame rate (the other
+joints' translations are constant: a joint point is fixed in its parent's frame).
+
+glTF axes: +Y up, +Z forward (the subject's anterior), +X the subject's left; metres.
 """
 from __future__ import annotations
 
@@ -14,6 +24,9 @@ import numpy as np
 import pygltflib as gl
 
 from jumpsim.export.motion import Motion
+from jumpsim.export.skeleton import Skeleton
+from jumpsim.model import SIDES
+from jumpsim.model.builder import arm_points
 
 # MuJoCo world (X anterior, Y left, Z up) -> glTF (X left, Y up, Z anterior); a proper rotation
 MJ_TO_GLTF = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]])
@@ -50,25 +63,17 @@ def _capsule_mesh(radius: float, half: float, n_around: int = 12, n_cap: int = 4
     return verts, norms, np.array(keep)
 
 
-def _body_mesh(model: mujoco.MjModel, body: int):
-    vs, ns, ts, off = [], [], [], 0
-    for g in np.nonzero(model.geom_bodyid == body)[0]:
-        kind = int(model.geom_type[g])
-        if kind not in (int(mujoco.mjtGeom.mjGEOM_CAPSULE), int(mujoco.mjtGeom.mjGEOM_SPHERE)):
-            continue
-        size = model.geom_size[g]
-        v, n, t = _capsule_mesh(size[0], size[1] if kind == int(mujoco.mjtGeom.mjGEOM_CAPSULE) else 0.0)
-        mat = np.empty(9)
-        mujoco.mju_quat2Mat(mat, model.geom_quat[g])
-        rot = MJ_TO_GLTF @ mat.reshape(3, 3)
-        vs.append((v @ rot.T) + MJ_TO_GLTF @ model.geom_pos[g])
-        ns.append(n @ rot.T)
-        ts.append(t + off)
-        off += len(v)
-    if not vs:
+def _geom_mesh(model: mujoco.MjModel, g: int):
+    """A capsule or sphere geom triangulated in its body's frame (MuJoCo axes), or None."""
+    kind = int(model.geom_type[g])
+    if kind not in (int(mujoco.mjtGeom.mjGEOM_CAPSULE), int(mujoco.mjtGeom.mjGEOM_SPHERE)):
         return None
-    return (np.vstack(vs).astype(np.float32), np.vstack(ns).astype(np.float32),
-            np.vstack(ts).astype(np.uint16))
+    size = model.geom_size[g]
+    v, n, t = _capsule_mesh(size[0], size[1] if kind == int(mujoco.mjtGeom.mjGEOM_CAPSULE) else 0.0)
+    mat = np.empty(9)
+    mujoco.mju_quat2Mat(mat, model.geom_quat[g])
+    rot = mat.reshape(3, 3)
+    return v @ rot.T + model.geom_pos[g], n @ rot.T, t
 
 
 def _quat_xyzw(mat: np.ndarray) -> np.ndarray:
@@ -108,71 +113,142 @@ class _Blob:
         return len(self.accessors) - 1
 
 
-def local_poses(motion: Motion, model: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray]:
-    """Per frame and body (1..nbody-1): translation (glTF axes) and rotation matrix relative to the parent."""
-    m, nb = len(motion), model.nbody
-    trans = np.zeros((m, nb, 3))
-    rots = np.zeros((m, nb, 3, 3))
-    for b in range(1, nb):
-        p = model.body_parentid[b]
-        rp = motion.xmat[:, p]
-        d = motion.xpos[:, b] - motion.xpos[:, p]
-        local_t = np.einsum("kji,kj->ki", rp, d)
-        local_r = np.swapaxes(rp, 1, 2) @ motion.xmat[:, b]
-        trans[:, b] = local_t @ MJ_TO_GLTF.T
-        rots[:, b] = MJ_TO_GLTF @ local_r @ MJ_TO_GLTF.T
-    return trans, rots
+class Rig:
+    """The glTF's joints: the BVH skeleton's bones, then one fixed joint per arm at its shoulder."""
+
+    def __init__(self, model: mujoco.MjModel):
+        self.model = model
+        self.skeleton = Skeleton(model)
+        bones = self.skeleton.bones
+        self.names = [b.name for b in bones] + [f"arm_{s}" for s in SIDES]
+        self.parents = [b.parent for b in bones] + [1] * len(SIDES)       # the arms hang on lumbar
+        lumbar = bones[1].offset
+        self.arm_offsets = [arm_points(s)["shoulder"] - lumbar for s in SIDES]
+
+    def frames(self, motion: Motion) -> tuple[np.ndarray, np.ndarray]:
+        """World positions (m, njoints, 3) and rotations (m, njoints, 3, 3) of the joints, glTF axes."""
+        pos, rot = self.skeleton.frames(motion)
+        arm_pos = [pos[:, 1] + np.einsum("kij,j->ki", rot[:, 1], o) for o in self.arm_offsets]
+        pos = np.concatenate([pos, np.stack(arm_pos, axis=1)], axis=1)
+        rot = np.concatenate([rot, np.repeat(rot[:, 1:2], len(SIDES), axis=1)], axis=1)
+        c = MJ_TO_GLTF
+        return pos @ c.T, np.einsum("ij,kbjl,ml->kbim", c, rot, c)
+
+    def local(self, pos: np.ndarray, rot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The joints' translations and rotations relative to their parents (the root's: world)."""
+        t, r = pos.copy(), rot.copy()
+        for j, p in enumerate(self.parents):
+            if p >= 0:
+                rp = np.swapaxes(rot[:, p], 1, 2)
+                t[:, j] = np.einsum("kij,kj->ki", rp, pos[:, j] - pos[:, p])
+                r[:, j] = rp @ rot[:, j]
+        return t, r
+
+    def joint_of_geom(self, g: int) -> int:
+        """The joint a geom's vertices are bound to: the one its name starts with (pelvis, arm_l_...),
+        else the one its segment moves with."""
+        name = mujoco.mj_id2name(self.model, mujoco.mjtObj.mjOBJ_GEOM, g) or ""
+        for j, joint in enumerate(self.names):
+            if name == joint or name.startswith(joint + "_"):
+                return j
+        return self.skeleton.segment_bone[int(self.model.geom_bodyid[g])]
+
+    def rest_qpos(self) -> np.ndarray:
+        """The reference pose (every angle 0) standing with the feet's contact points on the ground."""
+        m = self.model
+        q = m.qpos0.copy()
+        data = mujoco.MjData(m)
+        data.qpos[:] = q
+        mujoco.mj_kinematics(m, data)
+        sites = [i for i in range(m.nsite) if m.site(i).name.startswith("contact_")]
+        q[2] -= data.site_xpos[sites, 2].min()
+        return q
+
+
+def _mesh(rig: Rig, rest: Motion):
+    """Vertices (in the rest pose, glTF axes), normals, colours, joint indices and triangles of the
+    whole figure."""
+    model, c = rig.model, MJ_TO_GLTF
+    vs, ns, cs, js, ts, off = [], [], [], [], [], 0
+    for g in range(model.ngeom):
+        b = int(model.geom_bodyid[g])
+        mesh = _geom_mesh(model, g) if b > 0 else None
+        if mesh is None:
+            continue
+        v, n, t = mesh
+        rb, pb = rest.xmat[0, b], rest.xpos[0, b]
+        j = rig.joint_of_geom(g)
+        side = rig.names[j][-1] if rig.names[j][-2:] in ("_l", "_r") else ""
+        vs.append((v @ rb.T + pb) @ c.T)
+        ns.append(n @ rb.T @ c.T)
+        cs.append(np.tile(SIDE_COLOURS[side], (len(v), 1)))
+        js.append(np.full(len(v), j))
+        ts.append(t + off)
+        off += len(v)
+    joints = np.zeros((off, 4), np.uint8)
+    joints[:, 0] = np.concatenate(js)
+    weights = np.zeros((off, 4), np.float32)
+    weights[:, 0] = 1.0
+    return (np.vstack(vs).astype(np.float32), np.vstack(ns).astype(np.float32),
+            np.vstack(cs).astype(np.float32), joints, weights, np.vstack(ts).astype(np.uint16))
+
+
+def _matrix(t: np.ndarray, r: np.ndarray) -> np.ndarray:
+    m = np.eye(4)
+    m[:3, :3], m[:3, 3] = r, t
+    return m
+
+
+def _skinned_mesh(blob: _Blob, rig: Rig, rest: Motion) -> tuple[gl.Mesh, gl.Skin]:
+    v, n, col, joints, weights, tris = _mesh(rig, rest)
+    attrs = gl.Attributes(POSITION=blob.add(v, "VEC3", gl.FLOAT, gl.ARRAY_BUFFER, minmax=True),
+                          NORMAL=blob.add(n, "VEC3", gl.FLOAT, gl.ARRAY_BUFFER),
+                          COLOR_0=blob.add(col, "VEC4", gl.FLOAT, gl.ARRAY_BUFFER),
+                          JOINTS_0=blob.add(joints, "VEC4", gl.UNSIGNED_BYTE, gl.ARRAY_BUFFER),
+                          WEIGHTS_0=blob.add(weights, "VEC4", gl.FLOAT, gl.ARRAY_BUFFER))
+    idx = blob.add(tris.reshape(-1), "SCALAR", gl.UNSIGNED_SHORT, gl.ELEMENT_ARRAY_BUFFER)
+    mesh = gl.Mesh(name="jumper", primitives=[gl.Primitive(attributes=attrs, indices=idx, material=0)])
+    pos, rot = rig.frames(rest)
+    # glTF matrices are column-major: a row-major inverse, transposed, flattens in that order
+    ibm = np.stack([np.linalg.inv(_matrix(pos[0, j], rot[0, j])).T for j in range(len(rig.names))])
+    skin = gl.Skin(name="jumper", joints=list(range(len(rig.names))), skeleton=0,
+                   inverseBindMatrices=blob.add(ibm.astype(np.float32), "MAT4", gl.FLOAT))
+    return mesh, skin
+
+
+def _animation(blob: _Blob, rig: Rig, motion: Motion) -> gl.Animation:
+    trans, rots = rig.local(*rig.frames(motion))
+    times = blob.add((motion.time - motion.time[0]).astype(np.float32), "SCALAR", gl.FLOAT, minmax=True)
+    tracks = [(0, "translation", trans[:, 0].astype(np.float32), "VEC3")]
+    tracks += [(j, "rotation", _quat_xyzw(rots[:, j]).astype(np.float32), "VEC4")
+               for j in range(len(rig.skeleton.bones))]
+    samplers, channels = [], []
+    for j, path, values, kind in tracks:
+        samplers.append(gl.AnimationSampler(input=times, output=blob.add(values, kind, gl.FLOAT),
+                                            interpolation="LINEAR"))
+        channels.append(gl.AnimationChannel(sampler=len(samplers) - 1,
+                                            target=gl.AnimationChannelTarget(node=j, path=path)))
+    return gl.Animation(name="jump", samplers=samplers, channels=channels)
 
 
 def write_glb(path: Path, motion: Motion, model: mujoco.MjModel) -> None:
+    rig = Rig(model)
+    rest = Motion.from_qpos(rig.rest_qpos(), model)
     blob = _Blob()
-    names = motion.body_names
-    materials = {}
-    for side, rgba in SIDE_COLOURS.items():
-        materials[side] = len(materials)
-    gltf = gl.GLTF2(asset=gl.Asset(version="2.0", generator="jumpsim"),
-                    materials=[gl.Material(name=f"segment{('_' + s) if s else ''}", doubleSided=False,
-                                           pbrMetallicRoughness=gl.PbrMetallicRoughness(
-                                               baseColorFactor=list(c), metallicFactor=0.0,
-                                               roughnessFactor=0.8))
-                               for s, c in SIDE_COLOURS.items()])
-    trans, rots = local_poses(motion, model)
-    nodes, meshes = [], []
-    for b in range(1, model.nbody):
-        node = gl.Node(name=names[b], translation=[float(x) for x in trans[0, b]],
-                       rotation=[float(x) for x in _quat_xyzw(rots[:1, b])[0]])
-        mesh = _body_mesh(model, b)
-        if mesh is not None:
-            v, n, t = mesh
-            side = names[b][-1] if names[b][-2:] in ("_l", "_r") else ""
-            pos = blob.add(v, "VEC3", gl.FLOAT, gl.ARRAY_BUFFER, minmax=True)
-            nrm = blob.add(n, "VEC3", gl.FLOAT, gl.ARRAY_BUFFER)
-            idx = blob.add(t.reshape(-1), "SCALAR", gl.UNSIGNED_SHORT, gl.ELEMENT_ARRAY_BUFFER)
-            meshes.append(gl.Mesh(name=f"{names[b]}_mesh", primitives=[gl.Primitive(
-                attributes=gl.Attributes(POSITION=pos, NORMAL=nrm), indices=idx,
-                material=materials[side])]))
-            node.mesh = len(meshes) - 1
-        nodes.append(node)
-    for b in range(1, model.nbody):
-        p = model.body_parentid[b]
-        if p > 0:
-            nodes[p - 1].children.append(b - 1)
-    times = (motion.time - motion.time[0]).astype(np.float32)
-    t_acc = blob.add(times, "SCALAR", gl.FLOAT, minmax=True)
-    samplers, channels = [], []
-    for b in range(1, model.nbody):
-        tr = blob.add(trans[:, b].astype(np.float32), "VEC3", gl.FLOAT)
-        rq = blob.add(_quat_xyzw(rots[:, b]).astype(np.float32), "VEC4", gl.FLOAT)
-        for acc, what in ((tr, "translation"), (rq, "rotation")):
-            samplers.append(gl.AnimationSampler(input=t_acc, output=acc, interpolation="LINEAR"))
-            channels.append(gl.AnimationChannel(sampler=len(samplers) - 1,
-                                                target=gl.AnimationChannelTarget(node=b - 1, path=what)))
-    gltf.nodes = nodes
-    gltf.meshes = meshes
-    gltf.scenes = [gl.Scene(name="jump", nodes=[i for i in range(len(nodes))
-                                                 if model.body_parentid[i + 1] == 0])]
-    gltf.scene = 0
-    gltf.animations = [gl.Animation(name="jump", samplers=samplers, channels=channels)]
+    mesh, skin = _skinned_mesh(blob, rig, rest)
+    t0, r0 = rig.local(*rig.frames(rest))
+    nodes = [gl.Node(name=name, translation=[float(x) for x in t0[0, j]],
+                     rotation=[float(x) for x in _quat_xyzw(r0[:1, j])[0]])
+             for j, name in enumerate(rig.names)]
+    for j, p in enumerate(rig.parents):
+        if p >= 0:
+            nodes[p].children.append(j)
+    nodes.append(gl.Node(name="jumper", mesh=0, skin=0))     # a skinned mesh's node: at the root, no transform
+    gltf = gl.GLTF2(asset=gl.Asset(version="2.0", generator="jumpsim"), nodes=nodes, meshes=[mesh],
+                    skins=[skin], scenes=[gl.Scene(name="jump", nodes=[0, len(nodes) - 1])], scene=0,
+                    materials=[gl.Material(name="segment", pbrMetallicRoughness=gl.PbrMetallicRoughness(
+                        baseColorFactor=[1.0, 1.0, 1.0, 1.0], metallicFactor=0.0, roughnessFactor=0.8))],
+                    animations=[_animation(blob, rig, motion)])
     while len(blob.data) % 4:
         blob.data.append(0)
     gltf.buffers = [gl.Buffer(byteLength=len(blob.data))]

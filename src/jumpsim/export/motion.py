@@ -69,7 +69,26 @@ class Motion:
         model = model or build()
         times = sample_times(float(traj.time[-1] - traj.time[0]), fps) + traj.time[0] if times is None \
             else np.asarray(times, float)
-        q = qpos_at(traj, times)
+        return cls._of(model, fps, times, qpos_at(traj, times), interpolate(traj, times, traj.bcm_pos),
+                       interpolate(traj, times, traj.activation))
+
+    @classmethod
+    def from_qpos(cls, qpos: np.ndarray, model: mujoco.MjModel | None = None) -> "Motion":
+        """Poses given directly, (m, nq), such as a rest pose: one frame each at 1 fps, no muscle
+        activity, the BCM from the model's kinematics."""
+        model = model or build()
+        qpos = np.atleast_2d(np.asarray(qpos, float))
+        data = mujoco.MjData(model)
+        bcm = np.empty((len(qpos), 3))
+        for k, q in enumerate(qpos):
+            data.qpos[:] = q
+            mujoco.mj_kinematics(model, data)
+            mujoco.mj_comPos(model, data)
+            bcm[k] = data.subtree_com[1]
+        return cls._of(model, 1.0, np.arange(len(qpos), dtype=float), qpos, bcm, np.zeros((len(qpos), model.nu)))
+
+    @classmethod
+    def _of(cls, model, fps, times, q, bcm, activation) -> "Motion":
         data = mujoco.MjData(model)
         m = len(times)
         xpos = np.empty((m, model.nbody, 3))
@@ -84,8 +103,7 @@ class Motion:
             anchor[k] = data.xanchor
         names = lambda kind, n: [mujoco.mj_id2name(model, kind, i) for i in range(n)]  # noqa: E731
         return cls(fps=float(fps), time=times, qpos=q, xpos=xpos, xquat=xquat, xmat=xmat, anchor=anchor,
-                   bcm_pos=interpolate(traj, times, traj.bcm_pos),
-                   activation=interpolate(traj, times, traj.activation),
+                   bcm_pos=bcm, activation=activation,
                    body_names=names(mujoco.mjtObj.mjOBJ_BODY, model.nbody),
                    joint_names=names(mujoco.mjtObj.mjOBJ_JOINT, model.njnt))
 

@@ -1,6 +1,7 @@
 """Pictures of a jump from MuJoCo's offscreen renderer (EGL or OSMesa, on the CPU in CI): an MP4 and
 a GIF at real time, a filmstrip of frames equally spaced in time and a side-by-side filmstrip of two
-jumps. Side camera (the subject faces right), the ground, the BCM trace so far (yellow) and the
+jumps. Side camera (the subject faces right), fixed for a whole jump and framed so that all of the
+figure, head top to toe tips, lies inside every frame and inside the filmstrip's crop; the ground, the BCM trace so far (yellow) and the
 13 muscle groups per leg as lines from origin to insertion (muscle_lines.json, from gait2392)
 coloured by activation: blue relaxed, red fully active. Segments are drawn translucent so the
 muscle lines and the BCM show through.
@@ -30,6 +31,8 @@ DEFAULT_VIDEO_FPS = 50.0
 DEFAULT_GIF_FPS = 25.0       # GIF frame delays are whole centiseconds: 40 ms keeps real time exactly
 DEFAULT_FILMSTRIP_DT = 0.025
 DEFAULT_SIZE = (960, 720)    # width, height (the model's offscreen buffer allows up to 1280 x 960)
+FILMSTRIP_CROP = 0.46        # the filmstrip keeps this central fraction of each frame's width
+FRAME_MARGIN = 0.05          # the fraction of the half-height (and of the crop's half-width) kept clear
 
 
 def muscle_lines() -> dict:
@@ -89,9 +92,53 @@ class JumpRenderer:
             self.renderer.close()
             self.renderer = None
 
-    def look_at(self, traj: Trajectory) -> None:
-        """Fixes the camera on the jump: centred on the BCM's mean fore-aft position."""
-        self.camera.lookat[:] = (float(np.mean(traj.bcm_pos[:, 0])), float(np.mean(traj.bcm_pos[:, 1])), 0.95)
+    def look_at(self, *trajs: Trajectory) -> None:
+        """Fixes the camera on the whole of these jumps (every simulation step of each)."""
+        self.frame_poses(np.vstack([t.qpos for t in trajs]))
+
+    def frame_poses(self, qpos: np.ndarray, crop: float = FILMSTRIP_CROP) -> None:
+        """Aims the camera at the middle of the figure's extent over the poses (n, nq) and backs it
+        away just far enough that every pose projects inside the frame's margins, horizontally
+        inside the central `crop` fraction of the width."""
+        pts = np.vstack([self._figure_points(q) for q in np.atleast_2d(qpos)])
+        self.camera.lookat[:] = 0.5 * (pts.min(axis=0) + pts.max(axis=0))
+        limit = np.array([crop, 1.0]) * (1.0 - FRAME_MARGIN)
+        near, far = 0.5, 50.0
+        for _ in range(40):        # the projections shrink as the camera backs away: bisection
+            self.camera.distance = 0.5 * (near + far)
+            fits = (np.abs(self.project(pts)) <= limit).all()
+            near, far = (near, self.camera.distance) if fits else (self.camera.distance, far)
+        self.camera.distance = far
+
+    def _figure_points(self, qpos: np.ndarray) -> np.ndarray:
+        """Points bounding the figure's picture in a pose: the end centres of every capsule and
+        sphere of the body, moved by the radius both ways along the camera's right and up."""
+        d = self.data
+        d.qpos[:] = qpos
+        mujoco.mj_kinematics(self.model, d)
+        geoms = np.nonzero(self.model.geom_bodyid > 0)[0]
+        axis = d.geom_xmat[geoms].reshape(-1, 3, 3)[:, :, 2] * self.model.geom_size[geoms, 1:2]
+        capsule = self.model.geom_type[geoms] == mujoco.mjtGeom.mjGEOM_CAPSULE
+        axis[~capsule] = 0.0
+        ends = np.vstack([d.geom_xpos[geoms] + axis, d.geom_xpos[geoms] - axis])
+        radius = np.tile(self.model.geom_size[geoms, 0], 2)[:, None]
+        _, right, up = self._camera_axes()
+        return np.vstack([ends + s * radius * a for a in (right, up) for s in (1.0, -1.0)])
+
+    def _camera_axes(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Forward, right and up of MuJoCo's free camera at its azimuth and elevation."""
+        az, el = np.radians(self.camera.azimuth), np.radians(self.camera.elevation)
+        forward = np.array([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)])
+        up = np.array([-np.sin(el) * np.cos(az), -np.sin(el) * np.sin(az), np.cos(el)])
+        return forward, np.cross(forward, up), up
+
+    def project(self, points: np.ndarray) -> np.ndarray:
+        """World points -> picture coordinates (x right, y up; -1..1 edge to edge)."""
+        forward, right, up = self._camera_axes()
+        rel = points - (self.camera.lookat - self.camera.distance * forward)
+        depth = np.maximum(rel @ forward, 1e-9)        # behind the camera: far outside the picture
+        half = np.tan(np.radians(self.model.vis.global_.fovy) / 2) * depth
+        return np.stack([rel @ right / (half * self.width / self.height), rel @ up / half], axis=1)
 
     def _add(self, kind, a, b, width, rgba) -> None:
         scn = self.renderer.scene
@@ -129,9 +176,10 @@ class JumpRenderer:
 
 
 def render_frames(traj: Trajectory, model: mujoco.MjModel, times: np.ndarray, width: int, height: int,
-                  progress: bool = True, desc: str = "rendering", renderer: JumpRenderer | None = None
-                  ) -> np.ndarray:
-    """RGB frames (n, height, width, 3) at the given times (s from the trajectory's start)."""
+                  progress: bool = True, desc: str = "rendering", renderer: JumpRenderer | None = None,
+                  look_at: bool = True) -> np.ndarray:
+    """RGB frames (n, height, width, 3) at the given times (s from the trajectory's start); the camera
+    framed on this jump, or (look_at False) as the caller set it."""
     times = np.asarray(times, float) + traj.time[0]
     q = qpos_at(traj, times)
     act = interpolate(traj, times, traj.activation)
@@ -140,7 +188,8 @@ def render_frames(traj: Trajectory, model: mujoco.MjModel, times: np.ndarray, wi
     own = renderer is None
     r = renderer or JumpRenderer(model, width, height)
     try:
-        r.look_at(traj)
+        if look_at:
+            r.look_at(traj)
         out = []
         for k in tqdm(range(len(times)), desc=desc, unit="frame", file=sys.stderr, disable=not progress,
                       leave=False):
@@ -176,7 +225,7 @@ def label_image(img: np.ndarray, text: str, scale: int = 1) -> np.ndarray:
     return np.asarray(im)
 
 
-def _crop(frame: np.ndarray, fraction: float = 0.46) -> np.ndarray:
+def _crop(frame: np.ndarray, fraction: float = FILMSTRIP_CROP) -> np.ndarray:
     w = frame.shape[1]
     cw = int(w * fraction)
     x0 = (w - cw) // 2
@@ -226,9 +275,10 @@ def comparison_filmstrip(trajs: list[Trajectory], labels: list[str], model: mujo
     duration = max(float(t.time[-1] - t.time[0]) for t in trajs)
     strips = []
     with JumpRenderer(model, width, height) as r:
+        r.look_at(*trajs)                  # one camera for all: the rows compare at one scale
         for traj in trajs:
             times = filmstrip_times(float(traj.time[-1] - traj.time[0]), dt)
-            frames = render_frames(traj, model, times, width, height, progress, renderer=r)
+            frames = render_frames(traj, model, times, width, height, progress, renderer=r, look_at=False)
             strips.append(filmstrip_image(frames, times, per_row=len(filmstrip_times(duration, dt))))
     return comparison_image(strips, labels)
 

@@ -22,6 +22,7 @@ class Bone:
     name: str                  # BVH joint name
     parent: int                # index in the skeleton, -1 for the root
     offset: np.ndarray         # joint point in the parent's frame, from the parent's joint point (MuJoCo axes)
+    body: int                  # the MuJoCo body whose frame the bone's follows (-1: the talus, no body)
     end_site: np.ndarray | None = None   # an end site in this joint's frame, if it ends a chain
 
 
@@ -68,9 +69,10 @@ class Skeleton:
         hat = bid("HAT")
         torso = torso_origin_mj()
         head_top = _capsule_tip(model, hat, np.array([0.0, 0.0, 1.0]))
-        self.bones = [Bone("pelvis", -1, np.zeros(3)),
-                      Bone("lumbar", 0, torso, end_site=head_top - torso)]
+        self.bones = [Bone("pelvis", -1, np.zeros(3), hat),
+                      Bone("lumbar", 0, torso, hat, end_site=head_top - torso)]
         self.hat = hat
+        self.segment_bone = {hat: 1}     # the bone each segment's drawing moves with: the trunk's
         self.legs = {}
         for s in SIDES:
             thigh, shank, foot, toes = (bid(f"{n}_{s}") for n in ("thigh", "shank", "foot", "toes"))
@@ -79,11 +81,12 @@ class Skeleton:
             knee_pos = model.jnt_pos[knee]
             sub_pos = model.jnt_pos[sub]
             tip = _capsule_tip(model, toes, np.array([1.0, 0.0, 0.0]))
-            self.bones += [Bone(f"hip_{s}", 0, model.body_pos[thigh].copy()),
-                           Bone(f"knee_{s}", i, model.body_pos[shank] + knee_pos),
-                           Bone(f"ankle_{s}", i + 1, model.body_pos[foot] - knee_pos),
-                           Bone(f"subtalar_{s}", i + 2, sub_pos.copy()),
-                           Bone(f"mtp_{s}", i + 3, model.body_pos[toes] - sub_pos, end_site=tip)]
+            self.bones += [Bone(f"hip_{s}", 0, model.body_pos[thigh].copy(), thigh),
+                           Bone(f"knee_{s}", i, model.body_pos[shank] + knee_pos, shank),
+                           Bone(f"ankle_{s}", i + 1, model.body_pos[foot] - knee_pos, -1),
+                           Bone(f"subtalar_{s}", i + 2, sub_pos.copy(), foot),
+                           Bone(f"mtp_{s}", i + 3, model.body_pos[toes] - sub_pos, toes, end_site=tip)]
+            self.segment_bone.update({thigh: i, shank: i + 1, foot: i + 3, toes: i + 4})
             self.legs[s] = {"bodies": (thigh, shank, foot, toes), "ankle": ankle,
                             "anchors": (jid(f"hip_flexion_{s}"), knee, ankle, sub, jid(f"mtp_angle_{s}"))}
         for b in self.bones:

@@ -139,9 +139,64 @@ def _hinge_xml(name: str, side: str, dof: dict, pos=(0, 0, 0), damping: float = 
             f'damping="{damping:.9g}" stiffness="{stiffness:.9g}" armature="{armature:.9g}"/>')
 
 
-def _capsule(a, b, radius: float, rgba: str) -> str:
-    return (f'<geom type="capsule" fromto="{_fmt(a)} {_fmt(b)}" size="{radius}" rgba="{rgba}" '
+def _capsule(a, b, radius: float, rgba: str, name: str | None = None) -> str:
+    named = f'name="{name}" ' if name else ""
+    return (f'<geom {named}type="capsule" fromto="{_fmt(a)} {_fmt(b)}" size="{radius:.9g}" rgba="{rgba}" '
             'contype="0" conaffinity="0" group="1" mass="0"/>')
+
+
+# The arms, drawn only: gait2392's torso (in the HAT) already carries their mass, and the geoms are
+# mass-less and contact-less. Hands-on-hips posture of squat-jump protocols. Dimensions from
+# Winter (2009), Biomechanics and Motor Control of Human Movement, 4th ed., Fig. 4.1 (after Drillis
+# & Contini 1966), as fractions of the stature of gait2392's subject, 1.80 m: shoulder height 0.818,
+# shoulder (biacromial) width 0.259, hip width 0.191, upper arm 0.186, forearm 0.146, hand 0.108.
+STATURE_M = 1.80
+ARM_RADII = {"shoulder": 0.05, "upper": 0.045, "forearm": 0.038, "hand": 0.025}  # m, drawn
+
+
+def _sole_z() -> float:
+    """Height of the lowest foot contact point in the HAT frame, in the reference pose (every joint
+    angle 0, so the leg's body offsets simply add up)."""
+    g = _side_geometry("r")
+    above = {"calcn": g["hip"] + g["knee_body"] + g["ankle"]}
+    above["toes"] = above["calcn"] + g["mtp"]
+    return min(float((above[seg] + pos)[2]) for seg, pos in g["contacts"].values())
+
+
+def _elbow(shoulder: np.ndarray, wrist: np.ndarray, upper: float, forearm: float,
+           toward: np.ndarray) -> np.ndarray:
+    """The elbow of a two-link arm from shoulder to wrist: on the circle of points at the two
+    segment lengths, the one farthest along the direction toward."""
+    d = wrist - shoulder
+    dist = float(np.linalg.norm(d))
+    if not abs(upper - forearm) < dist < upper + forearm:
+        raise ModelError(f"arm: shoulder-wrist distance {dist:.3f} m out of reach of {upper:.3f} + {forearm:.3f} m")
+    u = d / dist
+    along = (upper ** 2 - forearm ** 2 + dist ** 2) / (2 * dist)
+    side = toward - (toward @ u) * u
+    return shoulder + along * u + np.sqrt(upper ** 2 - along ** 2) * side / np.linalg.norm(side)
+
+
+def arm_points(side: str) -> dict[str, np.ndarray]:
+    """Shoulder, elbow, wrist and finger tip of one arm in the HAT frame (MuJoCo axes): the shoulder
+    above the sole at Winter's height and half his shoulder width (less the arm's radius), on the
+    trunk's axis; the wrist on the iliac crest (the top of the drawn pelvis) at half his hip width
+    (less the hand's radius); the hand pointing forward and down; the elbow out and back."""
+    h, lateral = STATURE_M, (1.0 if side == "l" else -1.0)
+    torso = _mj(_data()["body"]["bodies"]["torso"]["origin_in_pelvis"])
+    shoulder = np.array([torso[0], lateral * (0.259 * h / 2 - ARM_RADII["upper"]), _sole_z() + 0.818 * h])
+    wrist = np.array([-0.13, lateral * (0.191 * h / 2 - ARM_RADII["hand"]), 0.06])
+    tip = wrist + 0.108 * h * np.array([1.0, 0.0, -1.0]) / np.sqrt(2.0)
+    elbow = _elbow(shoulder, wrist, 0.186 * h, 0.146 * h, np.array([-1.0, 1.5 * lateral, 0.0]))
+    return {"neck": np.array([torso[0], 0.0, shoulder[2]]), "shoulder": shoulder, "elbow": elbow,
+            "wrist": wrist, "tip": tip}
+
+
+def _arm_xml(side: str, rgba: str) -> str:
+    p = arm_points(side)
+    parts = (("shoulder", "neck", "shoulder"), ("upper", "shoulder", "elbow"), ("forearm", "elbow", "wrist"),
+             ("hand", "wrist", "tip"))
+    return "".join(_capsule(p[a], p[b], ARM_RADII[n], rgba, name=f"arm_{side}_{n}") for n, a, b in parts)
 
 
 def _leg_xml(side: str) -> str:
@@ -248,9 +303,11 @@ def mjcf(timestep: float = timestep_default) -> str:
     <body name="HAT" pos="0 0 1">
       <freejoint name="root"/>
       {_inertial_xml(*hat_mj)}
-      {_capsule(_mj([-0.07, 0.0, 0.08]), _mj([-0.07, 0.0, -0.08]), 0.07, skin)}
-      {_capsule(_mj(torso_origin), head, 0.11, skin)}
-      <geom type="sphere" pos="{_fmt(head + [0.0, 0.0, 0.14])}" size="0.1" rgba="{skin}" contype="0" conaffinity="0" group="1" mass="0"/>
+      {_capsule(_mj([-0.07, 0.0, 0.08]), _mj([-0.07, 0.0, -0.08]), 0.07, skin, name='pelvis')}
+      {_capsule(_mj(torso_origin), head, 0.11, skin, name='trunk')}
+      <geom name="head" type="sphere" pos="{_fmt(head + [0.0, 0.0, 0.14])}" size="0.1" rgba="{skin}" contype="0" conaffinity="0" group="1" mass="0"/>
+      {_arm_xml('l', skin)}
+      {_arm_xml('r', skin)}
       {_leg_xml('l')}
       {_leg_xml('r')}
     </body>
