@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from jumpsim.export import FORMATS, ExportError, parse_formats, write_comparison_filmstrip, write_outputs
+from jumpsim.export import FORMATS, ExportError, parse_formats, render, write_comparison_filmstrip, write_outputs
 from jumpsim.metrics import metrics, takeoff_index
 from jumpsim.model import build
 from jumpsim.pattern import Pattern
@@ -99,12 +99,14 @@ def test_npz_and_summary(run):
 
 # ---- BVH ------------------------------------------------------------------------------------------
 
-def test_bvh_reads_back_with_bvhio_within_1mm(run):
+@pytest.mark.parametrize("units, per_m", [("m", 1.0), ("cm", 100.0)])
+def test_bvh_reads_back_with_bvhio_within_1mm_in_metres_or_centimetres(run, tmp_path, units, per_m):
     bvhio = pytest.importorskip("bvhio")
     traj, model = run["traj"], run["model"]
-    path = run["out"] / "jump.bvh"
+    path = run["out"] / "jump.bvh"          # written with the default unit, metres
+    if units != "m":
+        path = write_outputs(traj, tmp_path, {"bvh"}, fps=FPS, progress=False, bvh_units=units)["bvh"]
     text = path.read_text()
-    assert re.search(r"Frame Time:\s+0\.0083333", text)
     assert "CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation" in text
     root = bvhio.readAsHierarchy(str(path))
     joints = {j.Name: j for j, _, _ in root.layout()}
@@ -112,6 +114,9 @@ def test_bvh_reads_back_with_bvhio_within_1mm(run):
         for n in ("hip", "knee", "ankle", "subtalar", "mtp"):
             assert f"{n}_{s}" in joints
     assert len(re.findall(r"^\s*End Site", text, re.M)) == 3       # head top, two toe tips
+    root.loadRestPose()
+    thigh = np.linalg.norm(joints["knee_l"].Position) / per_m      # gait2392's hip-to-knee-hinge length
+    assert thigh == pytest.approx(0.409, abs=0.002)
     frames = _aligned_frames(traj)
     n_frames = int(re.search(r"Frames:\s+(\d+)", text).group(1))
     assert n_frames == int((traj.time[-1] - traj.time[0]) * FPS + 1e-6) + 1
@@ -127,11 +132,36 @@ def test_bvh_reads_back_with_bvhio_within_1mm(run):
                 ref[f"{n}_{s}"] = d.xanchor[jid(f"{j}_{s}")]
         root.loadPose(k)
         for name, p in ref.items():
-            got = np.array(joints[name].PositionWorld) / 100.0        # cm -> m
+            got = np.array(joints[name].PositionWorld) / per_m
             err = np.linalg.norm(got - MJ_TO_YUP @ p)
             assert err < 1e-3, f"frame {k} {name}: {1000 * err:.3f} mm"
             checked += 1
     assert checked > 50
+
+
+@pytest.mark.parametrize("fps", [24, 25, 30, 50, 60, 100, 120])
+def test_bvh_frame_time_reads_back_as_the_exact_frame_rate(run, fps):
+    """Blender sets the scene's rate to 1 / frame time: 0.00833333 would give 120.00005 fps."""
+    bvhio = pytest.importorskip("bvhio")
+    from jumpsim.export.bvh import bvh_text
+    from jumpsim.export.motion import Motion
+    short = _truncated(run["traj"], 121)
+    path = run["out"] / f"frame_time_{fps}.bvh"
+    path.write_text(bvh_text(Motion.from_trajectory(short, fps, run["model"]), run["model"]))
+    frame_time = bvhio.readAsBvh(str(path)).FrameTime
+    assert 1.0 / frame_time == fps
+    written = re.search(r"Frame Time:\s+(\S+)", path.read_text()).group(1)
+    assert 1.0 / float(written) == fps
+
+
+def test_bvh_units_other_than_m_or_cm_are_refused(run, tmp_path, capsys):
+    from jumpsim.cli import main
+    with pytest.raises(ExportError, match=r"--bvh-units 'mm': allowed m, cm"):
+        write_outputs(run["traj"], tmp_path / "lib", {"bvh"}, progress=False, bvh_units="mm")
+    assert not (tmp_path / "lib" / "jump.bvh").exists()
+    assert main(["simulate", "--bvh-units", "inch", "--out", str(tmp_path / "cli")]) == 2
+    assert "--bvh-units 'inch': allowed m, cm" in capsys.readouterr().err
+    assert not (tmp_path / "cli").exists(), "refused before simulating or writing anything"
 
 
 # ---- glTF -----------------------------------------------------------------------------------------
@@ -148,16 +178,25 @@ def test_glb_passes_the_khronos_validator(run):
     res = subprocess.run([node, str(ROOT / "tools" / "gltf_validate.mjs"), str(run["out"] / "jump.glb")],
                          capture_output=True, text=True, timeout=120)
     report = json.loads(res.stdout.strip().splitlines()[-1])
-    assert report["errors"] == 0, report["messages"]
+    assert report["errors"] == 0 and report["warnings"] == 0, report["messages"]
     assert res.returncode == 0
+
+
+GLTF_PARENTS = {"pelvis": None, "lumbar": "pelvis", "arm_l": "lumbar", "arm_r": "lumbar",
+                **{f"{j}_{s}": p for s in "lr" for j, p in (
+                    ("hip", "pelvis"), ("knee", f"hip_{s}"), ("ankle", f"knee_{s}"),
+                    ("subtalar", f"ankle_{s}"), ("mtp", f"subtalar_{s}"))}}
+JOINT_BODY = {"pelvis": "HAT", "lumbar": "HAT", "arm_l": "HAT", "arm_r": "HAT",
+              **{f"{j}_{s}": f"{b}_{s}" for s in "lr" for j, b in (
+                  ("hip", "thigh"), ("knee", "shank"), ("subtalar", "foot"), ("mtp", "toes"))}}
 
 
 def _accessor(gltf, blob, i):
     acc = gltf.accessors[i]
     view = gltf.bufferViews[acc.bufferView]
-    n = {"SCALAR": 1, "VEC3": 3, "VEC4": 4}[acc.type]
-    assert acc.componentType == 5126
-    arr = np.frombuffer(blob, np.float32, acc.count * n, view.byteOffset + (acc.byteOffset or 0))
+    n = {"SCALAR": 1, "VEC3": 3, "VEC4": 4, "MAT4": 16}[acc.type]
+    dtype = {5121: np.uint8, 5123: np.uint16, 5126: np.float32}[acc.componentType]
+    arr = np.frombuffer(blob, dtype, acc.count * n, view.byteOffset + (acc.byteOffset or 0))
     return arr.reshape(acc.count, n) if n > 1 else arr
 
 
@@ -165,41 +204,138 @@ def _quat_mat(q):  # x, y, z, w
     return Rotation.from_quat(q).as_matrix()
 
 
-def test_glb_node_poses_within_1mm(run):
+@pytest.fixture(scope="module")
+def glb(run):
     import pygltflib
-    traj, model = run["traj"], run["model"]
     gltf = pygltflib.GLTF2.load(str(run["out"] / "jump.glb"))
-    blob = gltf.binary_blob()
-    names = [n.name for n in gltf.nodes]
-    bodies = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, b) for b in range(1, model.nbody)]
-    assert sorted(names) == sorted(bodies)
-    assert all(n.mesh is not None for n in gltf.nodes), "every segment has a mesh"
-    anim = gltf.animations[0]
-    tracks = {}
-    for ch in anim.channels:
-        s = anim.samplers[ch.sampler]
-        tracks[(ch.target.node, ch.target.path)] = (_accessor(gltf, blob, s.input), _accessor(gltf, blob, s.output))
-    assert len(tracks) == 2 * len(names)
-    times = tracks[(0, "translation")][0]
-    np.testing.assert_allclose(times, np.arange(len(times)) / FPS, atol=1e-6)
+    return gltf, gltf.binary_blob()
+
+
+def test_glb_is_one_armature_on_the_bvh_joints_and_one_skinned_mesh(run, glb):
+    bvhio = pytest.importorskip("bvhio")
+    gltf, _ = glb
+    assert len(gltf.skins) == 1 and len(gltf.animations) == 1
+    assert len(gltf.meshes) == 1 and len(gltf.meshes[0].primitives) == 1   # three.js: one SkinnedMesh
+    skin = gltf.skins[0]
     parent = {c: i for i, n in enumerate(gltf.nodes) for c in n.children}
+    parents = {gltf.nodes[j].name: (gltf.nodes[parent[j]].name if j in parent else None) for j in skin.joints}
+    assert parents == GLTF_PARENTS
+    bvh = bvhio.readAsHierarchy(str(run["out"] / "jump.bvh"))
+    bvh_parents = {j.Name: (j.Parent.Name if j.Parent else None) for j, _, _ in bvh.layout()}
+    assert {n: parents[n] for n in bvh_parents} == bvh_parents, "named and nested as in the BVH"
+    assert gltf.nodes[skin.skeleton].name == "pelvis"
+    skinned = [i for i, n in enumerate(gltf.nodes) if n.skin is not None]
+    assert len(skinned) == 1 and gltf.nodes[skinned[0]].mesh == 0
+    assert set(gltf.scenes[gltf.scene].nodes) == {skin.skeleton, skinned[0]}
+    channels = {(gltf.nodes[c.target.node].name, c.target.path) for c in gltf.animations[0].channels}
+    assert channels == {("pelvis", "translation")} | {(n, "rotation") for n in bvh_parents}
 
-    def world(i, k):
-        r = _quat_mat(tracks[(i, "rotation")][1][k])
-        t = tracks[(i, "translation")][1][k].astype(float)
-        if i in parent:
-            rp, tp = world(parent[i], k)
-            return rp @ r, rp @ t + tp
-        return r, t
 
-    for k, step in _aligned_frames(traj)[::3]:
+def _joint_worlds(gltf, blob, k):
+    """World matrices (glTF axes) of every node at animation frame k: a channel's value, else the
+    node's own transform."""
+    anim = gltf.animations[0]
+    value = {(c.target.node, c.target.path): _accessor(gltf, blob, anim.samplers[c.sampler].output)[k]
+             for c in anim.channels}
+    parent = {c: i for i, n in enumerate(gltf.nodes) for c in n.children}
+    worlds = {}
+
+    def world(i):
+        if i not in worlds:
+            n = gltf.nodes[i]
+            local = np.eye(4)
+            local[:3, :3] = _quat_mat(value.get((i, "rotation"), n.rotation or [0, 0, 0, 1]))
+            local[:3, 3] = value.get((i, "translation"), n.translation or [0, 0, 0])
+            worlds[i] = (world(parent[i]) if i in parent else np.eye(4)) @ local
+        return worlds[i]
+    return [world(i) for i in range(len(gltf.nodes))]
+
+
+def _rest_body_frames(gltf, model):
+    """MuJoCo's body frames (glTF axes) in the bind pose: the reference pose (every angle 0) with
+    the root where the glTF's pelvis node stands."""
+    pelvis = next(n for n in gltf.nodes if n.name == "pelvis")
+    q = model.qpos0.copy()
+    q[:3] = MJ_TO_GLTF.T @ np.array(pelvis.translation)
+    assert pelvis.rotation == pytest.approx([0, 0, 0, 1])
+    d = _kinematics(model, q)
+    return d, {b: (MJ_TO_GLTF @ d.xmat[b].reshape(3, 3), MJ_TO_GLTF @ d.xpos[b]) for b in range(model.nbody)}
+
+
+def test_skinned_vertices_follow_the_simulated_segments(run, glb):
+    gltf, blob = glb
+    traj, model = run["traj"], run["model"]
+    prim = gltf.meshes[0].primitives[0]
+    rest = _accessor(gltf, blob, prim.attributes.POSITION).astype(float)
+    joint_ix = _accessor(gltf, blob, prim.attributes.JOINTS_0)
+    weights = _accessor(gltf, blob, prim.attributes.WEIGHTS_0)
+    np.testing.assert_array_equal(weights, np.tile([1, 0, 0, 0], (len(rest), 1)))   # bound rigidly
+    skin = gltf.skins[0]
+    ibm = _accessor(gltf, blob, skin.inverseBindMatrices).reshape(-1, 4, 4).transpose(0, 2, 1)
+    joint_node = np.array(skin.joints)[joint_ix[:, 0]]
+    body = np.array([mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, JOINT_BODY[gltf.nodes[j].name])
+                     for j in joint_node])
+    _, frames0 = _rest_body_frames(gltf, model)
+    local = np.empty_like(rest)                  # each vertex in its segment's frame, MuJoCo axes
+    for b in set(body):
+        r0, p0 = frames0[b]
+        local[body == b] = (rest[body == b] - p0) @ r0
+    takeoff = takeoff_index(traj)
+    apex = int(np.argmax(traj.bcm_pos[:, 2]))
+    frames = [f for f in _aligned_frames(traj) if f[0] % 6 == 0 or abs(f[1] - apex) < 40 or f[1] == takeoff]
+    worst = 0.0
+    for k, step in frames:
+        worlds = _joint_worlds(gltf, blob, k)
+        m = np.stack([worlds[skin.joints[j]] @ ibm[j] for j in range(len(skin.joints))])[joint_ix[:, 0]]
+        posed = np.einsum("vij,vj->vi", m[:, :3, :3], rest) + m[:, :3, 3]
         d = _kinematics(model, traj.qpos[step])
-        for i, name in enumerate(names):
-            b = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, name)
-            r, t = world(i, k)
-            assert np.linalg.norm(t - MJ_TO_GLTF @ d.xpos[b]) < 1e-3, (k, name)
-            r_ref = MJ_TO_GLTF @ d.xmat[b].reshape(3, 3) @ MJ_TO_GLTF.T
-            assert np.abs(r - r_ref).max() < 1e-3, (k, name)
+        expected = np.einsum("vij,vj->vi", d.xmat[body].reshape(-1, 3, 3), local) + d.xpos[body]
+        worst = max(worst, np.abs(posed - expected @ MJ_TO_GLTF.T).max())
+    assert len(frames) > 10
+    assert worst < 2e-4, f"{1000 * worst:.3f} mm"      # float32 vertices and matrices
+
+
+def _geom_distance(model, g, points):
+    """Distance from points in a geom's body frame to the geom's surface (capsule or sphere)."""
+    mat = np.empty(9)
+    mujoco.mju_quat2Mat(mat, model.geom_quat[g])
+    axis = mat.reshape(3, 3)[:, 2]
+    half = model.geom_size[g, 1] if model.geom_type[g] == mujoco.mjtGeom.mjGEOM_CAPSULE else 0.0
+    rel = points - model.geom_pos[g]
+    along = np.clip(rel @ axis, -half, half)
+    return np.abs(np.linalg.norm(rel - along[:, None] * axis, axis=1) - model.geom_size[g, 0])
+
+
+def test_the_mesh_is_the_models_drawing_with_the_arms_bound_to_their_joints(run, glb):
+    gltf, blob = glb
+    model = run["model"]
+    prim = gltf.meshes[0].primitives[0]
+    rest = _accessor(gltf, blob, prim.attributes.POSITION).astype(float)
+    joint = [gltf.nodes[gltf.skins[0].joints[j]].name for j in _accessor(gltf, blob, prim.attributes.JOINTS_0)[:, 0]]
+    joint = np.array(joint)
+    _, frames0 = _rest_body_frames(gltf, model)
+    geoms = {mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, g) or f"geom{g}": g
+             for g in range(model.ngeom) if model.geom_bodyid[g] > 0}
+    assert {f"arm_{s}_{p}" for s in "lr" for p in ("shoulder", "upper", "forearm", "hand")} <= set(geoms)
+    covered = np.zeros(len(rest), bool)
+    for name, g in geoms.items():
+        b = int(model.geom_bodyid[g])
+        if name.startswith("arm_"):
+            mine = joint == name[:5]
+        elif name == "pelvis":
+            mine = joint == "pelvis"
+        elif b == model.body("HAT").id:
+            mine = joint == "lumbar"          # trunk and head
+        else:
+            mine = np.array([JOINT_BODY.get(j) == model.body(b).name for j in joint])
+        r0, p0 = frames0[b]
+        on = _geom_distance(model, g, (rest[mine] - p0) @ r0) < 1e-5
+        covered[np.nonzero(mine)[0][on]] = True
+        assert on.sum() >= 50, f"{name}: drawn in the mesh and bound to its segment's joint"
+    assert covered.all(), "every vertex lies on a geom of its joint's segment"
+    for s in "lr":
+        arm = rest[joint == f"arm_{s}"]
+        assert len(arm) > 100 and np.sign(arm[:, 0].mean()) == (1 if s == "l" else -1)   # +X: the left
 
 
 # ---- OpenSim --------------------------------------------------------------------------------------
@@ -330,7 +466,7 @@ def test_filmstrip_every_25ms_shows_ground_bcm_and_coloured_muscles(run):
     img = iio.imread(run["out"] / "filmstrip.png")
     duration = float(run["traj"].time[-1] - run["traj"].time[0])
     n = int(duration / 0.025 + 1e-6) + 1
-    tile_w = int(SIZE[0] * 0.46)
+    tile_w = int(SIZE[0] * render.FILMSTRIP_CROP)
     per_row = 13
     rows = -(-n // per_row)
     assert img.shape[1] == per_row * tile_w
@@ -345,6 +481,74 @@ def test_filmstrip_every_25ms_shows_ground_bcm_and_coloured_muscles(run):
     assert ground[-5:].mean() > 0.5, "the ground fills the bottom of the frames"
 
 
+def _figure_surface(model, d, n=96):
+    """Points on the figure's surface (world): around both end centres of every capsule and sphere,
+    whose silhouettes bound a capsule's."""
+    k = np.arange(n) + 0.5
+    polar, azim = np.arccos(1 - 2 * k / n), np.pi * (1 + 5 ** 0.5) * k
+    dirs = np.stack([np.sin(polar) * np.cos(azim), np.sin(polar) * np.sin(azim), np.cos(polar)], axis=1)
+    pts = []
+    for g in np.nonzero(model.geom_bodyid > 0)[0]:
+        half = model.geom_size[g, 1] if model.geom_type[g] == mujoco.mjtGeom.mjGEOM_CAPSULE else 0.0
+        axis = d.geom_xmat[g].reshape(3, 3)[:, 2] * half
+        for end in (d.geom_xpos[g] + axis, d.geom_xpos[g] - axis):
+            pts.append(end + model.geom_size[g, 0] * dirs)
+    return np.vstack(pts)
+
+
+def _picture_coordinates(renderer, points):
+    """Points -> picture coordinates (-1..1 edge to edge) through the camera MuJoCo itself set up
+    for the scene (the mean of its two eyes, as a mono picture uses)."""
+    cams = renderer.renderer.scene.camera
+    pos = 0.5 * (np.array(cams[0].pos) + np.array(cams[1].pos))
+    forward, up = np.array(cams[0].forward), np.array(cams[0].up)
+    right = np.cross(forward, up)
+    rel = points - pos
+    depth = rel @ forward
+    c = cams[0]
+    half_h = 0.5 * (c.frustum_top - c.frustum_bottom)
+    half_w = 0.5 * c.frustum_width if c.frustum_width > 0 else half_h * renderer.width / renderer.height
+    y = (rel @ up / depth * c.frustum_near - 0.5 * (c.frustum_top + c.frustum_bottom)) / half_h
+    return np.stack([rel @ right / depth * c.frustum_near / half_w, y], axis=1)
+
+
+def test_every_frame_shows_the_whole_figure_head_top_to_toe_tips(run):
+    """The camera is fixed for the jump: at every frame of the video and of the filmstrip, and at the
+    apex, all of the figure projects inside the picture and inside the filmstrip's crop."""
+    from jumpsim.export.motion import qpos_at
+    traj, model = run["traj"], run["model"]
+    duration = float(traj.time[-1] - traj.time[0])
+    apex = float(traj.time[np.argmax(traj.bcm_pos[:, 2])] - traj.time[0])
+    times = np.union1d(np.union1d(render.sample_times(duration, VIDEO_FPS), render.filmstrip_times(duration)),
+                       [apex, duration])
+    assert apex > float(traj.time[takeoff_index(traj)] - traj.time[0]) + 0.1      # a flight apex
+    extent = np.zeros(2)
+    with render.JumpRenderer(model, *SIZE) as r:
+        r.look_at(traj)
+        d = mujoco.MjData(r.model)
+        for q in qpos_at(traj, times + traj.time[0]):
+            d.qpos[:] = q
+            mujoco.mj_kinematics(r.model, d)
+            r.renderer.update_scene(d, r.camera)
+            xy = np.abs(_picture_coordinates(r, _figure_surface(r.model, d)))
+            extent = np.maximum(extent, xy.max(axis=0))
+    assert extent[0] < render.FILMSTRIP_CROP and extent[1] < 1.0, extent
+    assert extent[1] > 0.85, "and the figure is not lost in the picture"
+
+
+def test_the_apex_frame_keeps_its_top_and_bottom_rows_clear_of_the_figure(run):
+    traj, model = run["traj"], run["model"]
+    apex = float(traj.time[np.argmax(traj.bcm_pos[:, 2])] - traj.time[0])
+    start = render.render_frames(traj, model, [0.0], *SIZE, progress=False)[0].astype(int)
+    frame = render.render_frames(traj, model, [apex], *SIZE, progress=False)[0].astype(int)
+    for rows in (slice(0, 3), slice(-3, None)):    # the backdrop above, the ground below: uniform
+        band = render._crop(frame[rows]).reshape(-1, 3)
+        assert np.abs(band - np.median(band, axis=0)).max() < 12, rows
+    # the figure (darker than the backdrop) reaches higher at the apex than in the start squat
+    figure_rows = lambda f: np.nonzero((render._crop(f).sum(axis=2) < 600).any(axis=1))[0]  # noqa: E731
+    assert figure_rows(frame)[0] < figure_rows(start)[0]
+
+
 def test_comparison_filmstrip_has_one_row_per_jump(run, tmp_path):
     traj = run["traj"]
     short = _truncated(traj, 601)         # the first 0.3 s: a second, different "jump"
@@ -352,9 +556,9 @@ def test_comparison_filmstrip_has_one_row_per_jump(run, tmp_path):
                                       dt=0.05, size=(320, 240), progress=False)
     img = iio.imread(path)
     columns = int((traj.time[-1] - traj.time[0]) / 0.05 + 1e-6) + 1
-    assert img.shape[0] > 2 * 240 and img.shape[1] == columns * int(320 * 0.46)
+    assert img.shape[0] > 2 * 240 and img.shape[1] == columns * int(320 * render.FILMSTRIP_CROP)
     # the second row is blank where the short jump has no frames
-    right_of_second = img[-100:, -int(320 * 0.46):, :3]
+    right_of_second = img[-100:, -int(320 * render.FILMSTRIP_CROP):, :3]
     assert (right_of_second == 255).all()
     with pytest.raises(ExportError):
         write_comparison_filmstrip([traj], ["one"], tmp_path / "x.png")
@@ -449,5 +653,5 @@ def test_motion_samples_at_the_animation_rate(run, tmp_path):
         np.testing.assert_allclose(mo.xpos[k], d.xpos, atol=1e-12)
     paths = write_outputs(traj, tmp_path, {"bvh", "glb"}, None, fps=30, progress=False)
     text = paths["bvh"].read_text()
-    assert "Frame Time: 0.03333333" in text
+    assert "Frame Time: 0.03333333333333333\n" in text
     assert f"Frames: {int(duration * 30 + 1e-6) + 1}" in text

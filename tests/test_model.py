@@ -2,6 +2,7 @@
 gait2392's segments, the plugin requirement, and the validated moment arms."""
 import json
 import math
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -10,7 +11,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from jumpsim.model import GROUPS, describe, mjcf
+from jumpsim.model import GROUPS, build, describe, mjcf
+from jumpsim.model.builder import STATURE_M, arm_points
 from jumpsim.muscles import geometry
 
 TABLE_1 = {  # the paper's Table 1: F_max, pennation, L_opt, L_slack
@@ -54,6 +56,51 @@ def test_segments_merge_gait2392_bodies(model):
     assert model.body("foot_r").mass[0] == pytest.approx(1.35)
     # merged HAT COM in the pelvis frame (gait2392, Y up) is (-0.1153, 0.2987, 0): (x, -z, y) here
     assert hat.ipos == pytest.approx([-0.1153, 0.0, 0.2987], abs=1e-4)
+
+
+def test_the_arms_are_drawn_only_and_change_nothing_in_the_dynamics(model):
+    """The HAT already carries the arms' mass (gait2392's torso): a model built without the arm geoms
+    has the same inertia, and the same jump, bit for bit."""
+    from jumpsim.pattern import Pattern
+    from jumpsim.simulate import simulate
+    bare = mujoco.MjModel.from_xml_string(re.sub(r'<geom name="arm_[lr]_[a-z]+"[^>]*/>', "", mjcf()))
+    arms = [g for g in range(model.ngeom) if (model.geom(g).name or "").startswith("arm_")]
+    assert len(arms) == 8 and bare.ngeom == model.ngeom - 8
+    assert all(model.geom_bodyid[g] == model.body("HAT").id for g in arms)
+    assert not model.geom_contype[arms].any() and not model.geom_conaffinity[arms].any()
+    for field in ("body_mass", "body_inertia", "body_ipos", "body_iquat", "body_subtreemass"):
+        np.testing.assert_array_equal(getattr(model, field), getattr(bare, field), err_msg=field)
+    pattern = Pattern.from_json((Path(__file__).parents[1] / "src/jumpsim/data/example_pattern.json").read_text())
+    with_arms, without = simulate(pattern, duration=0.1, model=model), simulate(pattern, duration=0.1, model=bare)
+    np.testing.assert_array_equal(with_arms.qpos, without.qpos)
+    np.testing.assert_array_equal(with_arms.grf, without.grf)
+
+
+@pytest.mark.parametrize("side", ["l", "r"])
+def test_the_arms_hold_the_hands_on_the_hips(model, side):
+    """Winter's segment lengths; the upper arm down and back from the shoulder, the forearm forward
+    to the wrist on the drawn pelvis (the iliac crest), the elbow out to the side."""
+    p = arm_points(side)
+    lateral = 1.0 if side == "l" else -1.0
+    upper, fore = p["elbow"] - p["shoulder"], p["wrist"] - p["elbow"]
+    assert np.linalg.norm(upper) == pytest.approx(0.186 * STATURE_M)
+    assert np.linalg.norm(fore) == pytest.approx(0.146 * STATURE_M)
+    assert np.linalg.norm(p["tip"] - p["wrist"]) == pytest.approx(0.108 * STATURE_M)
+    assert upper[2] < -0.2 and upper[0] < -0.05 and lateral * upper[1] > 0.05    # down, back, out
+    assert fore[0] > 0.05 and fore[2] < 0                                        # forward and down
+    # standing in the reference pose on the feet's contact points: the shoulder at 0.818 of the stature
+    d = mujoco.MjData(model)
+    mujoco.mj_kinematics(model, d)
+    sole = min(d.site_xpos[i, 2] for i in range(model.nsite) if model.site(i).name.startswith("contact_"))
+    assert d.xpos[model.body("HAT").id, 2] + p["shoulder"][2] - sole == pytest.approx(0.818 * STATURE_M)
+    # the hand rests on the pelvis: its capsule touches the drawn pelvis capsule, within 1 cm
+    g, hand = model.geom("pelvis"), model.geom(f"arm_{side}_hand")
+    end = g.size[1] * np.array([0.0, 1.0, 0.0])                     # the pelvis capsule lies along y
+    along = p["wrist"] + np.linspace(0, 1, 200)[:, None] * (p["tip"] - p["wrist"])
+    t = np.clip((along - g.pos) @ end / (end @ end), -1, 1)
+    gap = np.linalg.norm(along - (g.pos + t[:, None] * end), axis=1).min() - g.size[0] - hand.size[0]
+    assert abs(gap) < 0.01
+    assert lateral * p["wrist"][1] > 0.15                           # at the side, not in front
 
 
 def test_a_model_without_the_plugin_fails_loudly(tmp_path):

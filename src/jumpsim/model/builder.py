@@ -180,12 +180,12 @@ def _elbow(shoulder: np.ndarray, wrist: np.ndarray, upper: float, forearm: float
 def arm_points(side: str) -> dict[str, np.ndarray]:
     """Shoulder, elbow, wrist and finger tip of one arm in the HAT frame (MuJoCo axes): the shoulder
     above the sole at Winter's height and half his shoulder width (less the arm's radius), on the
-    trunk's axis; the wrist on the iliac crest (the top of the drawn pelvis) at half his hip width
-    (less the hand's radius); the hand pointing forward and down; the elbow out and back."""
+    trunk's axis; the wrist on the iliac crest, above the side of the drawn pelvis, the hand's axis
+    at half his hip width, pointing forward and down along the pelvis; the elbow out and back."""
     h, lateral = STATURE_M, (1.0 if side == "l" else -1.0)
     torso = _mj(_data()["body"]["bodies"]["torso"]["origin_in_pelvis"])
     shoulder = np.array([torso[0], lateral * (0.259 * h / 2 - ARM_RADII["upper"]), _sole_z() + 0.818 * h])
-    wrist = np.array([-0.13, lateral * (0.191 * h / 2 - ARM_RADII["hand"]), 0.06])
+    wrist = np.array([-0.10, lateral * 0.191 * h / 2, 0.05])
     tip = wrist + 0.108 * h * np.array([1.0, 0.0, -1.0]) / np.sqrt(2.0)
     elbow = _elbow(shoulder, wrist, 0.186 * h, 0.146 * h, np.array([-1.0, 1.5 * lateral, 0.0]))
     return {"neck": np.array([torso[0], 0.0, shoulder[2]]), "shoulder": shoulder, "elbow": elbow,
