@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Installs jumpsim and everything it uses on a fresh Debian machine: CPU OpenGL for the offscreen
-# renderer (libosmesa6), the Khronos glTF validator for the export tests (npm), and the package with
-# its native plugin into .venv.
+# renderer (libosmesa6), the Khronos glTF validator and three.js for the export tests (npm), and the
+# package with its native plugin into .venv.
 set -euo pipefail
 cd "$(dirname "$0")"
 
@@ -9,7 +9,8 @@ export DEBIAN_FRONTEND=noninteractive
 if ! dpkg -s libosmesa6 >/dev/null 2>&1; then
   apt-get update -qq && apt-get install -y -qq libosmesa6 >/dev/null
 fi
-if [ -f package.json ] && [ ! -d node_modules/gltf-validator ] && command -v npm >/dev/null; then
+if [ -f package.json ] && { [ ! -d node_modules/gltf-validator ] || [ ! -d node_modules/three ]; } \
+   && command -v npm >/dev/null; then
   npm ci --no-audit --no-fund --loglevel=error
 fi
 [ -x .venv/bin/python ] || python3 -m venv .venv

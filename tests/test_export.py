@@ -166,15 +166,15 @@ def test_bvh_units_other_than_m_or_cm_are_refused(run, tmp_path, capsys):
 
 # ---- glTF -----------------------------------------------------------------------------------------
 
-def _validator():
+def _node_with(package):
     node = shutil.which("node")
-    if node is None or not (ROOT / "node_modules" / "gltf-validator").is_dir():
-        pytest.skip("Khronos glTF validator not installed (npm ci at the repository root)")
+    if node is None or not (ROOT / "node_modules" / package).is_dir():
+        pytest.skip(f"{package} not installed (npm ci at the repository root)")
     return node
 
 
 def test_glb_passes_the_khronos_validator(run):
-    node = _validator()
+    node = _node_with("gltf-validator")
     res = subprocess.run([node, str(ROOT / "tools" / "gltf_validate.mjs"), str(run["out"] / "jump.glb")],
                          capture_output=True, text=True, timeout=120)
     report = json.loads(res.stdout.strip().splitlines()[-1])
@@ -262,37 +262,119 @@ def _rest_body_frames(gltf, model):
     return d, {b: (MJ_TO_GLTF @ d.xmat[b].reshape(3, 3), MJ_TO_GLTF @ d.xpos[b]) for b in range(model.nbody)}
 
 
-def test_skinned_vertices_follow_the_simulated_segments(run, glb):
-    gltf, blob = glb
-    traj, model = run["traj"], run["model"]
+def _skinned_vertices(gltf, blob, model):
+    """The mesh's rest vertices (glTF axes), their joint indices in the skin, and each vertex's
+    MuJoCo body with the vertex in that body's frame (MuJoCo axes)."""
     prim = gltf.meshes[0].primitives[0]
     rest = _accessor(gltf, blob, prim.attributes.POSITION).astype(float)
-    joint_ix = _accessor(gltf, blob, prim.attributes.JOINTS_0)
-    weights = _accessor(gltf, blob, prim.attributes.WEIGHTS_0)
-    np.testing.assert_array_equal(weights, np.tile([1, 0, 0, 0], (len(rest), 1)))   # bound rigidly
-    skin = gltf.skins[0]
-    ibm = _accessor(gltf, blob, skin.inverseBindMatrices).reshape(-1, 4, 4).transpose(0, 2, 1)
-    joint_node = np.array(skin.joints)[joint_ix[:, 0]]
+    joint_ix = _accessor(gltf, blob, prim.attributes.JOINTS_0)[:, 0]
+    joint_node = np.array(gltf.skins[0].joints)[joint_ix]
     body = np.array([mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, JOINT_BODY[gltf.nodes[j].name])
                      for j in joint_node])
     _, frames0 = _rest_body_frames(gltf, model)
-    local = np.empty_like(rest)                  # each vertex in its segment's frame, MuJoCo axes
+    local = np.empty_like(rest)
     for b in set(body):
         r0, p0 = frames0[b]
         local[body == b] = (rest[body == b] - p0) @ r0
-    takeoff = takeoff_index(traj)
-    apex = int(np.argmax(traj.bcm_pos[:, 2]))
-    frames = [f for f in _aligned_frames(traj) if f[0] % 6 == 0 or abs(f[1] - apex) < 40 or f[1] == takeoff]
+    return rest, joint_ix, body, local
+
+
+def _mujoco_vertices(model, qpos, body, local):
+    """Where MuJoCo's body poses put the vertices (glTF axes)."""
+    d = _kinematics(model, qpos)
+    return (np.einsum("vij,vj->vi", d.xmat[body].reshape(-1, 3, 3), local) + d.xpos[body]) @ MJ_TO_GLTF.T
+
+
+def _sampled_frames(traj):
+    """Aligned frames every 50 ms, around the apex, and at take-off."""
+    takeoff, apex = takeoff_index(traj), int(np.argmax(traj.bcm_pos[:, 2]))
+    return [f for f in _aligned_frames(traj) if f[0] % 6 == 0 or abs(f[1] - apex) < 40 or f[1] == takeoff]
+
+
+def test_skinned_vertices_follow_the_simulated_segments(run, glb):
+    gltf, blob = glb
+    traj, model = run["traj"], run["model"]
+    rest, joint_ix, body, local = _skinned_vertices(gltf, blob, model)
+    weights = _accessor(gltf, blob, gltf.meshes[0].primitives[0].attributes.WEIGHTS_0)
+    np.testing.assert_array_equal(weights, np.tile([1, 0, 0, 0], (len(rest), 1)))   # bound rigidly
+    skin = gltf.skins[0]
+    ibm = _accessor(gltf, blob, skin.inverseBindMatrices).reshape(-1, 4, 4).transpose(0, 2, 1)
+    frames = _sampled_frames(traj)
     worst = 0.0
     for k, step in frames:
         worlds = _joint_worlds(gltf, blob, k)
-        m = np.stack([worlds[skin.joints[j]] @ ibm[j] for j in range(len(skin.joints))])[joint_ix[:, 0]]
+        m = np.stack([worlds[skin.joints[j]] @ ibm[j] for j in range(len(skin.joints))])[joint_ix]
         posed = np.einsum("vij,vj->vi", m[:, :3, :3], rest) + m[:, :3, 3]
-        d = _kinematics(model, traj.qpos[step])
-        expected = np.einsum("vij,vj->vi", d.xmat[body].reshape(-1, 3, 3), local) + d.xpos[body]
-        worst = max(worst, np.abs(posed - expected @ MJ_TO_GLTF.T).max())
+        worst = max(worst, np.abs(posed - _mujoco_vertices(model, traj.qpos[step], body, local)).max())
     assert len(frames) > 10
     assert worst < 2e-4, f"{1000 * worst:.3f} mm"      # float32 vertices and matrices
+
+
+def test_three_js_plays_the_glb_as_one_skinned_mesh_that_follows_the_simulation(run, glb):
+    node = _node_with("three")
+    gltf, blob = glb
+    traj, model = run["traj"], run["model"]
+    _, _, body, local = _skinned_vertices(gltf, blob, model)
+    frames = _sampled_frames(traj)[::3]
+    res = subprocess.run([node, str(ROOT / "tools" / "three_pose.mjs"), str(run["out"] / "jump.glb"),
+                          *(repr(k / FPS) for k, _ in frames)], capture_output=True, text=True, timeout=120)
+    assert res.returncode == 0, res.stderr
+    three = json.loads(res.stdout)
+    assert three["skinnedMeshes"] == ["jumper"] and three["otherMeshes"] == []
+    assert dict(three["bones"]) == GLTF_PARENTS
+    assert three["clips"][0][0] == "jump" and len(three["clips"]) == 1
+    assert three["vertexColors"]
+    for k, step in frames:
+        posed = np.array(three["poses"][repr(k / FPS)])
+        err = np.abs(posed - _mujoco_vertices(model, traj.qpos[step], body, local)).max()
+        assert err < 2e-4, f"frame {k}: {1000 * err:.3f} mm"
+
+
+def _joint_points(model, qpos):
+    """World positions (MuJoCo axes) of the glTF's and the BVH's joints in a pose."""
+    from jumpsim.export.skeleton import torso_origin_mj
+    from jumpsim.model.builder import arm_points
+    d = _kinematics(model, qpos)
+    hat = model.body("HAT").id
+    at_hat = lambda p: d.xpos[hat] + d.xmat[hat].reshape(3, 3) @ p  # noqa: E731
+    points = {"pelvis": d.xpos[hat], "lumbar": at_hat(torso_origin_mj()),
+              **{f"arm_{s}": at_hat(arm_points(s)["shoulder"]) for s in "lr"}}
+    for s in "lr":
+        for n, j in (("hip", "hip_flexion"), ("knee", "knee_angle"), ("ankle", "ankle_angle"),
+                     ("subtalar", "subtalar_angle"), ("mtp", "mtp_angle")):
+            points[f"{n}_{s}"] = d.xanchor[model.joint(f"{j}_{s}").id]
+    return points
+
+
+def test_blender_imports_one_armature_and_the_bvh_at_true_size_and_rate(run):
+    """Blender's own importers (glTF, BVH with "Update Scene FPS"): one armature and one skinned mesh
+    from the GLB, every bone where the simulation puts its joint; the BVH in metres at 120 fps."""
+    blender = shutil.which("blender")
+    if blender is None:
+        pytest.skip("Blender not installed (Debian: apt-get install blender python3-numpy)")
+    traj, model = run["traj"], run["model"]
+    frames = [f for f in _sampled_frames(traj)][::4]
+    res = subprocess.run([blender, "-b", "--factory-startup", "--python", str(ROOT / "tools" / "blender_check.py"),
+                          "--", str(run["out"] / "jump.glb"), str(run["out"] / "jump.bvh"), str(FPS),
+                          *(str(k) for k, _ in frames)], capture_output=True, text=True, timeout=300)
+    line = next((x for x in res.stdout.splitlines() if x.startswith("RESULT ")), None)
+    assert line is not None, res.stdout[-2000:] + res.stderr[-2000:]
+    got = json.loads(line[len("RESULT "):])
+    glb, bvh = got["glb"], got["bvh"]
+    assert (glb["objects"], glb["armatures"], len(glb["meshes"]), len(glb["actions"])) == (2, 1, 1, 1)
+    assert glb["bones"] == GLTF_PARENTS
+    assert bvh["armatures"] == 1 and (bvh["fps"], bvh["fps_base"]) == (FPS, 1.0)
+    assert set(bvh["bones"]) == set(GLTF_PARENTS) - {"arm_l", "arm_r"}
+    gltf_to_blender = np.array([[1.0, 0, 0], [0, 0, -1.0], [0, 1.0, 0]])   # the importer's Y-up to Z-up
+    bvh_to_blender = np.array([[1.0, 0, 0], [0, 0, -1.0], [0, 1.0, 0]])    # Forward -Z, Up Y (defaults)
+    for k, step in frames:
+        ref = _joint_points(model, traj.qpos[step])
+        for name, p in ref.items():
+            err = np.linalg.norm(np.array(glb["heads"][str(k)][name]) - gltf_to_blender @ MJ_TO_GLTF @ p)
+            assert err < 1e-3, f"glTF frame {k} {name}: {1000 * err:.2f} mm"
+            if name in bvh["bones"]:
+                err = np.linalg.norm(np.array(bvh["heads"][str(k)][name]) - bvh_to_blender @ MJ_TO_YUP @ p)
+                assert err < 1e-3, f"BVH frame {k} {name}: {1000 * err:.2f} mm"
 
 
 def _geom_distance(model, g, points):
