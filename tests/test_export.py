@@ -353,10 +353,10 @@ def test_blender_imports_one_armature_and_the_bvh_at_true_size_and_rate(run):
     if blender is None:
         pytest.skip("Blender not installed (Debian: apt-get install blender python3-numpy)")
     traj, model = run["traj"], run["model"]
-    frames = [f for f in _sampled_frames(traj)][::4]
+    frames = _sampled_frames(traj)[::4]
+    args = [str(run["out"] / "jump.glb"), str(run["out"] / "jump.bvh"), str(FPS), *(str(k) for k, _ in frames)]
     res = subprocess.run([blender, "-b", "--factory-startup", "--python", str(ROOT / "tools" / "blender_check.py"),
-                          "--", str(run["out"] / "jump.glb"), str(run["out"] / "jump.bvh"), str(FPS),
-                          *(str(k) for k, _ in frames)], capture_output=True, text=True, timeout=300)
+                          "--", *args], capture_output=True, text=True, timeout=300)
     line = next((x for x in res.stdout.splitlines() if x.startswith("RESULT ")), None)
     assert line is not None, res.stdout[-2000:] + res.stderr[-2000:]
     got = json.loads(line[len("RESULT "):])
@@ -393,8 +393,8 @@ def test_the_mesh_is_the_models_drawing_with_the_arms_bound_to_their_joints(run,
     model = run["model"]
     prim = gltf.meshes[0].primitives[0]
     rest = _accessor(gltf, blob, prim.attributes.POSITION).astype(float)
-    joint = [gltf.nodes[gltf.skins[0].joints[j]].name for j in _accessor(gltf, blob, prim.attributes.JOINTS_0)[:, 0]]
-    joint = np.array(joint)
+    skin = gltf.skins[0]
+    joint = np.array([gltf.nodes[skin.joints[j]].name for j in _accessor(gltf, blob, prim.attributes.JOINTS_0)[:, 0]])
     _, frames0 = _rest_body_frames(gltf, model)
     geoms = {mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, g) or f"geom{g}": g
              for g in range(model.ngeom) if model.geom_bodyid[g] > 0}

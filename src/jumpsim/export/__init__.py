@@ -89,17 +89,7 @@ def write_outputs(traj: Trajectory, out_dir, formats: set[str] | None = None, me
     MotionBuilder's).
     video_fps / gif_fps / size (width, height) / filmstrip_dt: rendering settings (defaults in
     export.render: 50 fps, 25 fps, 960x720, 25 ms)."""
-    formats = set(FORMATS) if formats is None else set(formats)
-    unknown = sorted(formats - set(FORMATS))
-    if unknown:
-        raise ExportError(f"unknown format {unknown[0]!r}; allowed: {','.join(FORMATS)}")
-    if isinstance(fps, bool) or not isinstance(fps, (int, float)) or not np.isfinite(fps) or not 0 < fps <= 1000:
-        raise ExportError(f"--fps {fps!r}: must be a frame rate in (0, 1000] Hz")
-    from jumpsim.export.bvh import DEFAULT_UNITS, bvh_text, check_units
-    try:
-        bvh_units = check_units(DEFAULT_UNITS if bvh_units is None else bvh_units)
-    except ValueError as err:
-        raise ExportError(str(err)) from None
+    formats, bvh_units = _checked(formats, fps, bvh_units)
     out = _prepare(out_dir)
     paths: dict = {}
     from jumpsim.model import build
@@ -115,14 +105,7 @@ def write_outputs(traj: Trajectory, out_dir, formats: set[str] | None = None, me
                 np.savez_compressed(f, **arrays)
         paths["npz"] = atomic_write(out / "trajectory.npz", npz)
     if formats & {"bvh", "glb"}:
-        from jumpsim.export.motion import Motion
-        motion = Motion.from_trajectory(traj, fps, model)
-        if "bvh" in formats:
-            text = bvh_text(motion, model, bvh_units)
-            paths["bvh"] = atomic_write(out / "jump.bvh", lambda tmp: tmp.write_text(text))
-        if "glb" in formats:
-            from jumpsim.export.gltf import write_glb
-            paths["glb"] = atomic_write(out / "jump.glb", lambda tmp: write_glb(tmp, motion, model))
+        paths.update(_write_animation(traj, model, out, formats, fps, bvh_units))
     if "mot" in formats:
         from jumpsim.export import opensim
         paths["mot"] = atomic_write(out / "coordinates.mot",
@@ -146,6 +129,35 @@ def write_outputs(traj: Trajectory, out_dir, formats: set[str] | None = None, me
         from jumpsim.export.report import report_html
         text = report_html(paths, metrics)
         paths["report"] = atomic_write(out / "report.html", lambda tmp: tmp.write_text(text))
+    return paths
+
+
+def _checked(formats, fps, bvh_units) -> tuple[set[str], str]:
+    """The format set and the BVH unit, or an ExportError naming the bad argument."""
+    formats = set(FORMATS) if formats is None else set(formats)
+    unknown = sorted(formats - set(FORMATS))
+    if unknown:
+        raise ExportError(f"unknown format {unknown[0]!r}; allowed: {','.join(FORMATS)}")
+    if isinstance(fps, bool) or not isinstance(fps, (int, float)) or not np.isfinite(fps) or not 0 < fps <= 1000:
+        raise ExportError(f"--fps {fps!r}: must be a frame rate in (0, 1000] Hz")
+    from jumpsim.export.bvh import DEFAULT_UNITS, check_units
+    try:
+        return formats, check_units(DEFAULT_UNITS if bvh_units is None else bvh_units)
+    except ValueError as err:
+        raise ExportError(str(err)) from None
+
+
+def _write_animation(traj, model, out, formats, fps, bvh_units) -> dict:
+    from jumpsim.export.bvh import bvh_text
+    from jumpsim.export.gltf import write_glb
+    from jumpsim.export.motion import Motion
+    motion = Motion.from_trajectory(traj, fps, model)
+    paths = {}
+    if "bvh" in formats:
+        text = bvh_text(motion, model, bvh_units)
+        paths["bvh"] = atomic_write(out / "jump.bvh", lambda tmp: tmp.write_text(text))
+    if "glb" in formats:
+        paths["glb"] = atomic_write(out / "jump.glb", lambda tmp: write_glb(tmp, motion, model))
     return paths
 
 

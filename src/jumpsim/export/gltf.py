@@ -243,7 +243,7 @@ def write_glb(path: Path, motion: Motion, model: mujoco.MjModel) -> None:
     for j, p in enumerate(rig.parents):
         if p >= 0:
             nodes[p].children.append(j)
-    nodes.append(gl.Node(name="jumper", mesh=0, skin=0))     # a skinned mesh's node: at the root, no transform
+    nodes.append(gl.Node(name="jumper", mesh=0, skin=0))     # a skinned mesh's node: root, no transform
     gltf = gl.GLTF2(asset=gl.Asset(version="2.0", generator="jumpsim"), nodes=nodes, meshes=[mesh],
                     skins=[skin], scenes=[gl.Scene(name="jump", nodes=[0, len(nodes) - 1])], scene=0,
                     materials=[gl.Material(name="segment", pbrMetallicRoughness=gl.PbrMetallicRoughness(

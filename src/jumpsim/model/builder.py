@@ -170,7 +170,8 @@ def _elbow(shoulder: np.ndarray, wrist: np.ndarray, upper: float, forearm: float
     d = wrist - shoulder
     dist = float(np.linalg.norm(d))
     if not abs(upper - forearm) < dist < upper + forearm:
-        raise ModelError(f"arm: shoulder-wrist distance {dist:.3f} m out of reach of {upper:.3f} + {forearm:.3f} m")
+        raise ModelError(f"arm: shoulder-wrist distance {dist:.3f} m, out of reach of segments "
+                         f"{upper:.3f} and {forearm:.3f} m")
     u = d / dist
     along = (upper ** 2 - forearm ** 2 + dist ** 2) / (2 * dist)
     side = toward - (toward @ u) * u
