@@ -20,7 +20,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from jumpsim.export import FORMATS, ExportError, parse_formats, render, write_comparison_filmstrip, write_outputs
-from jumpsim.metrics import metrics, takeoff_index
+from jumpsim.metrics import Analysis, metrics
 from jumpsim.model import build
 from jumpsim.pattern import Pattern
 from jumpsim.simulate import simulate
@@ -156,11 +156,14 @@ def test_bvh_frame_time_reads_back_as_the_exact_frame_rate(run, fps):
 
 def test_bvh_units_other_than_m_or_cm_are_refused(run, tmp_path, capsys):
     from jumpsim.cli import main
-    with pytest.raises(ExportError, match=r"--bvh-units 'mm': allowed m, cm"):
+    with pytest.raises(ExportError, match=r"--bvh-units = 'mm': allowed m \| cm"):
         write_outputs(run["traj"], tmp_path / "lib", {"bvh"}, progress=False, bvh_units="mm")
     assert not (tmp_path / "lib" / "jump.bvh").exists()
-    assert main(["simulate", "--bvh-units", "inch", "--out", str(tmp_path / "cli")]) == 2
-    assert "--bvh-units 'inch': allowed m, cm" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as refused:       # argparse's choices: exit status 2
+        main(["simulate", "--bvh-units", "inch", "--out", str(tmp_path / "cli")])
+    assert refused.value.code == 2
+    err = capsys.readouterr().err
+    assert "--bvh-units" in err and "'inch'" in err and "'m', 'cm'" in err
     assert not (tmp_path / "cli").exists(), "refused before simulating or writing anything"
 
 
@@ -287,7 +290,7 @@ def _mujoco_vertices(model, qpos, body, local):
 
 def _sampled_frames(traj):
     """Aligned frames every 50 ms, around the apex, and at take-off."""
-    takeoff, apex = takeoff_index(traj), int(np.argmax(traj.bcm_pos[:, 2]))
+    takeoff, apex = Analysis(traj).takeoff_index, int(np.argmax(traj.bcm_pos[:, 2]))
     return [f for f in _aligned_frames(traj) if f[0] % 6 == 0 or abs(f[1] - apex) < 40 or f[1] == takeoff]
 
 
@@ -474,7 +477,7 @@ def test_grf_mot_external_loads_layout(run):
         loaded = traj.grf[:, i, 2] > 1.0
         np.testing.assert_allclose(col[f"{side}_ground_force_px"][loaded], traj.cop[loaded, i, 0], atol=1e-8)
         np.testing.assert_allclose(col[f"{side}_ground_force_pz"][loaded], -traj.cop[loaded, i, 1], atol=1e-8)
-    k = takeoff_index(traj)
+    k = Analysis(traj).takeoff_index
     assert col["r_ground_force_vy"][:k].min() > 0
     xml = ET.parse(run["out"] / "grf_external_loads.xml").getroot()
     assert xml.find("ExternalLoads/datafile").text == "grf.mot"
@@ -603,7 +606,7 @@ def test_every_frame_shows_the_whole_figure_head_top_to_toe_tips(run):
     apex = float(traj.time[np.argmax(traj.bcm_pos[:, 2])] - traj.time[0])
     times = np.union1d(np.union1d(render.sample_times(duration, VIDEO_FPS), render.filmstrip_times(duration)),
                        [apex, duration])
-    assert apex > float(traj.time[takeoff_index(traj)] - traj.time[0]) + 0.1      # a flight apex
+    assert apex > float(traj.time[Analysis(traj).takeoff_index] - traj.time[0]) + 0.1      # a flight apex
     extent = np.zeros(2)
     with render.JumpRenderer(model, *SIZE) as r:
         r.look_at(traj)
@@ -673,7 +676,7 @@ def test_plots_have_titles_units_and_takeoff(run):
 
 
 def test_segment_power_is_the_rate_of_change_of_segment_energy(run):
-    from jumpsim.metrics import SEGMENT_GROUPS, segment_energy, segment_power
+    from jumpsim.export.power import SEGMENT_GROUPS, segment_energy, segment_power
     traj, model = _truncated(run["traj"], 400), run["model"]
     e = segment_energy(traj, model)
     total = sum(e.values())

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from jumpsim.checks import one_of
 from jumpsim.export.motion import MJ_TO_YUP, Motion
 from jumpsim.export.skeleton import Skeleton
 
@@ -28,14 +29,8 @@ def _fmt(v) -> str:
     return " ".join(f"{x:.6f}" for x in v)
 
 
-def check_units(units) -> str:
-    if units not in UNITS_PER_M:
-        raise ValueError(f"--bvh-units {units!r}: allowed {', '.join(UNITS_PER_M)}")
-    return units
-
-
 def bvh_text(motion: Motion, model, units: str = DEFAULT_UNITS) -> str:
-    scale = UNITS_PER_M[check_units(units)]
+    scale = UNITS_PER_M[one_of("--bvh-units", units, tuple(UNITS_PER_M))]
     sk = Skeleton(model)
     C = MJ_TO_YUP
     pos, rot = sk.frames(motion)
