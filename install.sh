@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Installs jumpsim and everything it uses on a fresh Debian machine: CPU OpenGL for the offscreen
 # renderer (libosmesa6), the Khronos glTF validator for the export tests (npm), and the package with
-# its native plugin into .venv.
+# its native plugin, with the OpenSim package for the tests that check the exported model, into .venv.
 set -euo pipefail
 cd "$(dirname "$0")"
 
@@ -14,4 +14,4 @@ if [ -f package.json ] && [ ! -d node_modules/gltf-validator ] && command -v npm
 fi
 [ -x .venv/bin/python ] || python3 -m venv .venv
 .venv/bin/python -m pip install -q --upgrade pip
-.venv/bin/python -m pip install -q '.[dev]'
+.venv/bin/python -m pip install -q '.[dev,opensim]'

@@ -1,16 +1,18 @@
 """The model as built from its data files: the contract of `jumpsim model --json`, Table 1,
-gait2392's segments, the plugin requirement, and the validated moment arms."""
+gait2392's segments and bodies, the plugin requirement, and the validated moment arms."""
 import json
 import math
+import os
 import subprocess
 import sys
+import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import mujoco
 import numpy as np
 import pytest
 
-from jumpsim.model import GROUPS, describe, mjcf
+from jumpsim.model import GROUPS, SIDES, describe, leg_geometry, mjcf, trunk_geometry
 from jumpsim.muscles import geometry
 
 TABLE_1 = {  # the paper's Table 1: F_max, pennation, L_opt, L_slack
@@ -26,6 +28,9 @@ TABLE_1 = {  # the paper's Table 1: F_max, pennation, L_opt, L_slack
 # (optimal_fiber_length 0.05, tendon_slack_length 0.25), Table 1's 3 cm fibres spanning too little
 MODEL_TABLE = TABLE_1 | {"SOLEU": (5880.7, 25.0, 0.0500, 0.2500)}
 REFERENCE = Path(__file__).parent / "data" / "gait2392_moment_arms.json"
+# gait2392's .osim: in $JUMPSIM_MODEL_DATA, else in shared/model-data beside the repository
+MODEL_DATA = Path(os.environ.get("JUMPSIM_MODEL_DATA", Path(__file__).resolve().parents[2] / "shared" / "model-data"))
+GAIT2392 = MODEL_DATA / "gait2392_thelen2003muscle.osim"
 
 
 def test_description_contract():
@@ -54,6 +59,43 @@ def test_segments_merge_gait2392_bodies(model):
     assert model.body("foot_r").mass[0] == pytest.approx(1.35)
     # merged HAT COM in the pelvis frame (gait2392, Y up) is (-0.1153, 0.2987, 0): (x, -z, y) here
     assert hat.ipos == pytest.approx([-0.1153, 0.0, 0.2987], abs=1e-4)
+
+
+def _jumpsim_bodies() -> dict[str, dict]:
+    """Every gait2392 body as jumpsim has it (body.toml, the left mirrored by the builder)."""
+    trunk = trunk_geometry()
+    bodies = {"pelvis": trunk["pelvis"], "torso": trunk["torso"]}
+    for side in SIDES:
+        bodies |= {f"{name}_{side}": b for name, b in leg_geometry(side)["bodies"].items()}
+    return bodies
+
+
+def _gait2392_mismatches() -> list[tuple[str, str, int]]:
+    """(body, quantity, component) wherever jumpsim's mass, COM or inertia (xx yy zz xy xz yz, about the
+    COM) of a gait2392 body differs from gait2392's .osim, parsed from the file."""
+    if not GAIT2392.exists():
+        pytest.skip(f"{GAIT2392} not found: set JUMPSIM_MODEL_DATA to the folder that holds it")
+    ours = _jumpsim_bodies()
+    found = {b.get("name"): b for b in ET.parse(GAIT2392).getroot().iter("Body")}
+    assert set(found) == set(ours)
+    bad = []
+    for name, b in ours.items():
+        theirs = {q: np.array(found[name].findtext(q).split(), float) for q in ("mass", "mass_center", "inertia")}
+        mine = {"mass": [b["mass"]], "mass_center": b["com"], "inertia": list(b["inertia"]) + [0.0, 0.0, 0.0]}
+        for q, v in mine.items():
+            bad += [(name, q, int(i)) for i in np.flatnonzero(~np.isclose(v, theirs[q], rtol=0, atol=1e-9))]
+    return bad
+
+
+@pytest.mark.xfail(strict=True, reason="toes' COM z sign (issue 18 item 1), fixed with the rebuild of the "
+                                       "optimal patterns")
+def test_every_body_has_gait2392s_mass_com_and_inertia_on_both_sides():
+    assert _gait2392_mismatches() == []
+
+
+def test_no_body_departs_from_gait2392_but_the_toes_com_z():
+    """Holds while the toes' COM z sign is open, and after: nothing else may depart."""
+    assert set(_gait2392_mismatches()) <= {("toes_r", "mass_center", 2), ("toes_l", "mass_center", 2)}
 
 
 def test_a_model_without_the_plugin_fails_loudly(tmp_path):

@@ -1,6 +1,6 @@
 """The command line: thin layers over the library.
 
-    jumpsim model --json
+    jumpsim model [--json] [--osim FILE]
     jumpsim simulate [PATTERN.json] [--duration S] [--json] [--out DIR]
     jumpsim pose --squat P [--json] [--png FILE]
     jumpsim optimize --squat P --height H --optimizer cma|bremermann --seed S [--budget N]
@@ -56,6 +56,14 @@ def _read_pattern(path: str | None):
 def cmd_model(args) -> int:
     from jumpsim.model import describe
     info = describe()
+    if args.osim:
+        from jumpsim.export import atomic_write
+        from jumpsim.export.osim_model import osim_text
+        text = osim_text()
+        try:
+            atomic_write(Path(args.osim), lambda tmp: tmp.write_text(text))
+        except OSError as err:
+            raise UsageError(f"--osim {args.osim!r}: cannot write it ({err.strerror})") from err
     if args.json:
         print(json.dumps(info, indent=2))
     else:
@@ -64,6 +72,8 @@ def cmd_model(args) -> int:
         for m in info["muscles"][len(info["muscles"]) // 2:]:
             print(f"  {m['group']:6s} {m['description']:24s} F_max {m['max_isometric_force_n']:7.1f} N  "
                   f"L_opt {m['optimal_fiber_length_m']:.4f} m  L_slack {m['tendon_slack_length_m']:.4f} m")
+        if args.osim:
+            print(f"OpenSim model in {args.osim}")
     return 0
 
 
@@ -165,6 +175,7 @@ def parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True)
     m = sub.add_parser("model", help="describe the musculoskeletal model")
     m.add_argument("--json", action="store_true", help="print the description as JSON")
+    m.add_argument("--osim", metavar="FILE", help="also write the model for OpenSim 4.6 (.osim) to FILE")
     m.set_defaults(run=cmd_model)
     s = sub.add_parser("simulate", help="simulate a jump from an excitation pattern")
     s.add_argument("pattern", nargs="?", help="pattern JSON file (default: the built-in example)")

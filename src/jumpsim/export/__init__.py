@@ -7,7 +7,8 @@ Formats (FORMATS) and the files each writes into out_dir:
     npz    trajectory.npz                    every array of the Trajectory, and segment_power (n, 4) W
     bvh    jump.bvh                          skeleton animation (Y up, cm, Z-X-Y Euler), see export.bvh
     glb    jump.glb                          glTF 2.0 binary, node per segment, see export.gltf
-    mot    coordinates.mot, grf.mot, grf_external_loads.xml   OpenSim (gait2392 names), see export.opensim
+    mot    coordinates.mot, grf.mot, grf_external_loads.xml, joint_moments.sto   OpenSim (gait2392 names),
+           see export.opensim; model.osim, the body as an OpenSim model, see export.osim_model
     csv    coordinates.csv, bcm.csv, grf.csv, muscles.csv     tables with units, see export.tables
     mp4    jump.mp4                          real-time video, side view
     gif    jump.gif                          real-time animation (half size)
@@ -118,11 +119,14 @@ def write_outputs(traj: Trajectory, out_dir, formats: set[str] | None = None, me
             paths["glb"] = atomic_write(out / "jump.glb", lambda tmp: write_glb(tmp, motion, model))
     if "mot" in formats:
         from jumpsim.export import opensim
-        paths["mot"] = atomic_write(out / "coordinates.mot",
-                                    lambda tmp: tmp.write_text(opensim.motion_text(traj, model)))
-        paths["grf_mot"] = atomic_write(out / "grf.mot", lambda tmp: tmp.write_text(opensim.grf_text(traj)))
-        paths["external_loads"] = atomic_write(out / "grf_external_loads.xml",
-                                               lambda tmp: tmp.write_text(opensim.external_loads_xml("grf.mot")))
+        from jumpsim.export.osim_model import osim_text
+        texts = {"mot": ("coordinates.mot", opensim.motion_text(traj, model)),
+                 "grf_mot": ("grf.mot", opensim.grf_text(traj)),
+                 "external_loads": ("grf_external_loads.xml", opensim.external_loads_xml("grf.mot")),
+                 "joint_moments": ("joint_moments.sto", opensim.joint_moments_text(traj, model)),
+                 "osim": ("model.osim", osim_text())}
+        for key, (name, text) in texts.items():
+            paths[key] = atomic_write(out / name, lambda tmp, t=text: tmp.write_text(t))
     if "csv" in formats:
         from jumpsim.export.tables import tables, write_csv
         paths["csv"] = {name: atomic_write(out / f"{name}.csv", lambda tmp, c=cols, v=vals: write_csv(tmp, c, v))

@@ -1,14 +1,23 @@
-"""OpenSim files: a motion (.mot) of gait2392's generalized coordinates and the ground reaction
-forces (.mot) in OpenSim's external-loads layout, with an ExternalLoads .xml that applies them.
+"""OpenSim files: a motion (.mot) of gait2392's generalized coordinates, the ground reaction forces
+(.mot) per contact body in OpenSim's external-loads layout with an ExternalLoads .xml that applies
+them, and the generalized forces jumpsim applied at each joint (.sto, named as OpenSim's inverse
+dynamics names its results). The model they play on: export.osim_model (model.osim).
 
 Coordinates: the leg DOFs carry gait2392's names, axes and signs (our hinge angles are its coordinate
 values); pelvis_tilt/list/rotation are the body-fixed Z-X-Y Euler angles of the pelvis in OpenSim's
 ground, pelvis_tx/ty/tz the pelvis origin in ground; gait2392's lumbar joint is locked at 0. Angles in
 degrees. Ground frame: X anterior, Y up, Z right (MuJoCo (x, y, z) -> OpenSim (x, z, -y)).
 
-GRF columns per foot (prefix r_ / l_): ground_force_vx vy vz (N), ground_force_px py pz (the centre of
-pressure, m), ground_torque_x y z (N m, the free moment: not modelled, 0). All in ground. During
-flight force and point are 0.
+GRF columns per contact body (prefix calcn_r_, toes_r_, calcn_l_, toes_l_; calcn carries the foot
+segment's contact points, toes the toes'): ground_force_vx vy vz (N), ground_force_px py pz (that
+body's centre of pressure, m), ground_torque_x y z (N m: the free moment of its springs about the
+vertical through that point, so only ground_torque_y, the vertical, is nonzero). All in ground.
+Without contact force, point and torque are 0.
+
+Joint moments (joint_moments.sto): <coordinate>_moment (N m) or _force (N) for every coordinate but
+the locked lumbar ones: the muscles', passive, stiffness, damping and joint-limit moments that jumpsim
+applied (Trajectory.joint_moment). The pelvis columns are 0: jumpsim applies nothing at the root, so
+they are what OpenSim's residuals should be.
 """
 from __future__ import annotations
 
@@ -27,7 +36,8 @@ LUMBAR = ("lumbar_extension", "lumbar_bending", "lumbar_rotation")
 GRF_SUFFIXES = ("ground_force_vx", "ground_force_vy", "ground_force_vz",
                 "ground_force_px", "ground_force_py", "ground_force_pz")
 TORQUE_SUFFIXES = ("ground_torque_x", "ground_torque_y", "ground_torque_z")
-FOOT_BODIES = {"l": "calcn_l", "r": "calcn_r"}
+# the contact bodies in Trajectory order (contact_force etc.) and the OpenSim body each one is
+CONTACT_BODIES = ("calcn_l", "toes_l", "calcn_r", "toes_r")
 
 
 def pelvis_coordinates(qpos: np.ndarray) -> np.ndarray:
@@ -77,41 +87,42 @@ def motion_text(traj: Trajectory, model: mujoco.MjModel) -> str:
 
 def grf_labels() -> list[str]:
     labels = ["time"]
-    for side in ("r", "l"):
-        labels += [f"{side}_{s}" for s in GRF_SUFFIXES]
-    for side in ("r", "l"):
-        labels += [f"{side}_{s}" for s in TORQUE_SUFFIXES]
+    for body in CONTACT_BODIES:
+        labels += [f"{body}_{s}" for s in GRF_SUFFIXES]
+    for body in CONTACT_BODIES:
+        labels += [f"{body}_{s}" for s in TORQUE_SUFFIXES]
     return labels
 
 
 def grf_values(traj: Trajectory) -> np.ndarray:
     C = MJ_TO_YUP
-    cols = [traj.time[:, None]]
-    for side in (1, 0):    # right, then left (trajectory order is left, right)
-        force = traj.grf[:, side] @ C.T
-        loaded = np.abs(traj.grf[:, side, 2]) > 0
-        point = np.where(loaded[:, None], np.nan_to_num(traj.cop[:, side]) @ C.T, 0.0)
-        cols += [force, point]
-    cols.append(np.zeros((len(traj.time), 6)))
-    return np.hstack(cols)
+    forces, torques = [traj.time[:, None]], []
+    for b in range(len(CONTACT_BODIES)):
+        loaded = (np.abs(traj.contact_force[:, b]).sum(axis=1) > 0)[:, None]
+        forces += [traj.contact_force[:, b] @ C.T, np.where(loaded, traj.contact_cop[:, b] @ C.T, 0.0)]
+        free = np.zeros((len(traj.time), 3))
+        free[:, 2] = traj.contact_free_moment[:, b]          # about MuJoCo's vertical (z)
+        torques.append(np.where(loaded, free @ C.T, 0.0))   # OpenSim's vertical is y
+    return np.hstack(forces + torques)
 
 
 def grf_text(traj: Trajectory) -> str:
     return _sto_text("jumpsim_grf", grf_labels(), grf_values(traj), False,
-                     ["Ground reaction force per foot (r_, l_) in OpenSim ground (X anterior, Y up, Z right):",
-                      "force N, point = centre of pressure m, torque = free moment N m (not modelled: 0)."])
+                     ["Ground reaction force per contact body (calcn_r, toes_r, calcn_l, toes_l) in OpenSim",
+                      "ground (X anterior, Y up, Z right): force N, point = that body's centre of pressure m,",
+                      "torque = the free moment of its springs about the vertical through the point N m."])
 
 
 def external_loads_xml(grf_file: str) -> str:
     forces = []
-    for side in ("r", "l"):
-        forces.append(f"""      <ExternalForce name="grf_{side}">
-        <applied_to_body>{FOOT_BODIES[side]}</applied_to_body>
+    for body in CONTACT_BODIES:
+        forces.append(f"""      <ExternalForce name="grf_{body}">
+        <applied_to_body>{body}</applied_to_body>
         <force_expressed_in_body>ground</force_expressed_in_body>
         <point_expressed_in_body>ground</point_expressed_in_body>
-        <force_identifier>{side}_ground_force_v</force_identifier>
-        <point_identifier>{side}_ground_force_p</point_identifier>
-        <torque_identifier>{side}_ground_torque_</torque_identifier>
+        <force_identifier>{body}_ground_force_v</force_identifier>
+        <point_identifier>{body}_ground_force_p</point_identifier>
+        <torque_identifier>{body}_ground_torque_</torque_identifier>
         <data_source_name>Unassigned</data_source_name>
       </ExternalForce>""")
     body = "\n".join(forces)
@@ -126,6 +137,27 @@ def external_loads_xml(grf_file: str) -> str:
   </ExternalLoads>
 </OpenSimDocument>
 """
+
+
+def joint_moment_table(traj: Trajectory, model: mujoco.MjModel) -> tuple[list[str], np.ndarray]:
+    """OpenSim inverse-dynamics names and the generalized forces jumpsim applied (n, k): zeros on the
+    pelvis (the root), Trajectory.joint_moment on every leg DOF."""
+    names = [f"{c}_{'force' if c[-2:] in ('tx', 'ty', 'tz') else 'moment'}" for c in PELVIS]
+    cols = [np.zeros((len(traj.time), len(PELVIS)))]
+    for side in ("r", "l"):
+        for dof in LEG_DOFS:
+            j = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, f"{dof}_{side}")
+            names.append(f"{dof}_{side}_moment")
+            cols.append(traj.joint_moment[:, model.jnt_dofadr[j]][:, None])
+    return names, np.hstack(cols)
+
+
+def joint_moments_text(traj: Trajectory, model: mujoco.MjModel) -> str:
+    names, values = joint_moment_table(traj, model)
+    return _sto_text("jumpsim_joint_moments", ["time"] + names, np.hstack([traj.time[:, None], values]), False,
+                     ["Generalized forces jumpsim applied at each joint (muscles, passive moments, stiffness,",
+                      "damping, joint limits), N m (N for translations), named as OpenSim's inverse dynamics",
+                      "names its results. Pelvis: 0 (nothing acts at the root). Lumbar: locked, not listed."])
 
 
 def read_sto(path: Path) -> tuple[dict[str, str], list[str], np.ndarray]:

@@ -5,12 +5,14 @@
     info = describe()          # segments, DOFs, muscles, total mass (the `jumpsim model --json` view)
 
 Nothing else in the package knows the body's numbers; they live in body.toml, muscles.toml,
-contact.toml and muscle_paths.json.
+contact.toml and muscle_paths.json. The same data in gait2392's own (Y-up) frames, for the OpenSim
+model (export.osim_model): leg_geometry(side), trunk_geometry(), model_data(), segment_inertial().
 """
 from jumpsim.model.builder import (
-    GROUPS, LEG_DOFS, SIDES, BodyOutputs, ModelError, body_outputs, body_weight_n, build, describe, mjcf,
-    muscle_names, timestep_default,
+    GROUPS, LEG_DOFS, SIDES, BodyOutputs, ModelError, body_outputs, body_weight_n, build, describe, leg_geometry,
+    mjcf, model_data, muscle_names, segment_inertial, timestep_default, trunk_geometry,
 )
 
 __all__ = ["GROUPS", "LEG_DOFS", "SIDES", "BodyOutputs", "ModelError", "body_outputs", "body_weight_n", "build",
-           "describe", "mjcf", "muscle_names", "timestep_default"]
+           "describe", "leg_geometry", "mjcf", "model_data", "muscle_names", "segment_inertial", "timestep_default",
+           "trunk_geometry"]

@@ -48,7 +48,9 @@ def _mirror(v, axis: bool = False) -> np.ndarray:
 
 
 @functools.cache
-def _data() -> dict:
+def model_data() -> dict:
+    """The parsed data files: {"body", "muscles", "contact": TOML tables, "paths": the path polynomials
+    of muscle_paths.json by group}. Shared and cached: read, never change."""
     load = lambda name: tomllib.loads((DATA / name).read_text())  # noqa: E731
     return {"body": load("body.toml"), "muscles": load("muscles.toml"), "contact": load("contact.toml"),
             "paths": json.loads((DATA / "muscle_paths.json").read_text())["groups"]}
@@ -59,7 +61,7 @@ def muscle_names() -> list[str]:
     return [f"{g}_{s}" for s in SIDES for g in GROUPS]
 
 
-def _segment_inertial(members: list[tuple[dict, np.ndarray]]) -> tuple[float, np.ndarray, np.ndarray]:
+def segment_inertial(members: list[tuple[dict, np.ndarray]]) -> tuple[float, np.ndarray, np.ndarray]:
     """Merged mass, COM and inertia about the COM (gait2392 frame) of rigidly joined bodies,
     each given as (body data, its origin in the segment frame); parallel-axis theorem."""
     mass = sum(b["mass"] for b, _ in members)
@@ -71,47 +73,72 @@ def _segment_inertial(members: list[tuple[dict, np.ndarray]]) -> tuple[float, np
     return mass, com, inertia
 
 
-def _side_geometry(side: str) -> dict:
-    """Joint locations, axes, ranges, segment inertials and contact points of one leg, MuJoCo frame."""
-    body = _data()["body"]
+def leg_geometry(side: str) -> dict:
+    """One leg in gait2392's own frames (Y up; the left mirrored): joint locations in the parent body
+    (hip in pelvis, the knee hinge in femur, ankle in tibia, subtalar in talus, mtp in calcn), the
+    tibia origin from the knee hinge (tibia frame), DOF axes (parent frame) and ranges (rad), the
+    gait2392 bodies' inertial data (mass, com, principal inertia) and the contact points (body, location
+    in that body's frame). What the MuJoCo model and the OpenSim model (export.osim_model) are built of."""
+    body = model_data()["body"]
     j, bd = body["joints"], body["bodies"]
     left = side == "l"
-    pt = lambda v: _mj(_mirror(v) if left else v)  # noqa: E731
-    ax = lambda v: _mj(_mirror(v, axis=True) if left else v)  # noqa: E731
-    mir = lambda b: {**b, "com": _mirror(b["com"]) if left else np.asarray(b["com"])}  # noqa: E731
-    zero = np.zeros(3)
-    subtalar = np.asarray(j["subtalar"]["parent_location"], float)
-    if left:
-        subtalar = _mirror(subtalar)
-    mtp = np.asarray(j["mtp"]["parent_location"], float)
-    if left:
-        mtp = _mirror(mtp)
-
-    def inertial(members):
-        m, c, i = _segment_inertial(members)
-        return m, _OS_TO_MJ @ c, _OS_TO_MJ @ i @ _OS_TO_MJ.T
-
+    pt = lambda v: _mirror(v) if left else np.asarray(v, float)  # noqa: E731
+    ax = lambda v: _mirror(v, axis=True) if left else np.asarray(v, float)  # noqa: E731
     dofs = {}
     for joint in ("hip", "knee", "ankle", "subtalar", "mtp"):
         for name, d in j[joint]["dofs"].items():
             dofs[name] = {"axis": ax(d["axis"]), "range": np.radians(d["range_deg"])}
-    hinge = np.asarray(j["knee"]["hinge_in_femur"], float)
-    d_tib = np.asarray(j["knee"]["tibia_origin_from_hinge"], float)
-    points = {}
-    for name, p in body["contact_points"].items():
-        loc = np.asarray(p["location"], float)
-        loc = _mirror(loc) if left else loc
-        points[name] = (p["body"], _mj(loc + (subtalar if p["body"] == "calcn" else 0.0)))
     return {
         "hip": pt(j["hip"]["parent_location"]),
-        "knee_body": pt(hinge + d_tib), "knee_joint": pt(-d_tib),
+        "knee_hinge": pt(j["knee"]["hinge_in_femur"]),
+        "tibia_from_hinge": pt(j["knee"]["tibia_origin_from_hinge"]),
         "ankle": pt(j["ankle"]["parent_location"]),
-        "subtalar": _mj(subtalar), "mtp": _mj(subtalar + mtp),
+        "subtalar": pt(j["subtalar"]["parent_location"]),
+        "mtp": pt(j["mtp"]["parent_location"]),
         "dofs": dofs,
-        "thigh": inertial([(mir(bd["femur"]), zero)]),
-        "shank": inertial([(mir(bd["tibia"]), zero)]),
-        "foot": inertial([(mir(bd["talus"]), zero), (mir(bd["calcn"]), subtalar)]),
-        "toes": inertial([(mir(bd["toes"]), zero)]),
+        "bodies": {n: {**bd[n], "com": pt(bd[n]["com"])} for n in ("femur", "tibia", "talus", "calcn", "toes")},
+        "contacts": {name: (p["body"], pt(p["location"])) for name, p in body["contact_points"].items()},
+    }
+
+
+def trunk_geometry() -> dict:
+    """The pelvis and torso (gait2392 frames) that the HAT merges, the torso origin in the pelvis
+    (the lumbar joint, locked at 0), and gravity (m/s^2, downwards)."""
+    body = model_data()["body"]
+    bd = body["bodies"]
+    return {"pelvis": bd["pelvis"], "torso": bd["torso"],
+            "torso_origin": np.asarray(bd["torso"]["origin_in_pelvis"], float), "gravity": body["gravity"]}
+
+
+def hat_inertial() -> tuple[float, np.ndarray, np.ndarray]:
+    """The HAT's mass, COM and inertia about the COM in the pelvis frame (gait2392 axes)."""
+    t = trunk_geometry()
+    return segment_inertial([(t["pelvis"], np.zeros(3)), (t["torso"], t["torso_origin"])])
+
+
+def _side_geometry(side: str) -> dict:
+    """Joint locations, axes, ranges, segment inertials and contact points of one leg, MuJoCo frame."""
+    g = leg_geometry(side)
+    bd = g["bodies"]
+    zero = np.zeros(3)
+
+    def inertial(members):
+        m, c, i = segment_inertial(members)
+        return m, _OS_TO_MJ @ c, _OS_TO_MJ @ i @ _OS_TO_MJ.T
+
+    dofs = {name: {"axis": _mj(d["axis"]), "range": d["range"]} for name, d in g["dofs"].items()}
+    points = {name: (seg, _mj(loc + (g["subtalar"] if seg == "calcn" else 0.0)))
+              for name, (seg, loc) in g["contacts"].items()}
+    return {
+        "hip": _mj(g["hip"]),
+        "knee_body": _mj(g["knee_hinge"] + g["tibia_from_hinge"]), "knee_joint": _mj(-g["tibia_from_hinge"]),
+        "ankle": _mj(g["ankle"]),
+        "subtalar": _mj(g["subtalar"]), "mtp": _mj(g["subtalar"] + g["mtp"]),
+        "dofs": dofs,
+        "thigh": inertial([(bd["femur"], zero)]),
+        "shank": inertial([(bd["tibia"], zero)]),
+        "foot": inertial([(bd["talus"], zero), (bd["calcn"], g["subtalar"])]),
+        "toes": inertial([(bd["toes"], zero)]),
         "contacts": points,
     }
 
@@ -127,7 +154,7 @@ def _inertial_xml(m, com, inertia) -> str:
 
 def _hinge_xml(name: str, side: str, dof: dict, pos=(0, 0, 0), damping: float = 0.0) -> str:
     lo, hi = dof["range"]
-    joints = _data()["body"]["joints"]
+    joints = model_data()["body"]["joints"]
     armature = joints["armature"].get(name, 0.0)
     stabilizer = joints["stabilizer"]
     stop = joints["limit"]["timeconst"]
@@ -146,7 +173,7 @@ def _capsule(a, b, radius: float, rgba: str) -> str:
 
 def _leg_xml(side: str) -> str:
     g = _side_geometry(side)
-    damp = _data()["body"]["joints"]["damping"]["value"]
+    damp = model_data()["body"]["joints"]["damping"]["value"]
     dofs = g["dofs"]
     sites = {seg: [] for seg in ("foot", "toes")}
     for name, (seg, pos) in g["contacts"].items():
@@ -186,7 +213,7 @@ def _leg_xml(side: str) -> str:
 def _muscle_records() -> list[float]:
     """Per muscle: group index, side index, F_max, pennation (rad), L_opt, L_slack, path offset, hip
     flexion (rad) beyond which the path wraps (1e9: never)."""
-    mus = _data()["muscles"]
+    mus = model_data()["muscles"]
     rec = []
     for s, _ in enumerate(SIDES):
         for gi, g in enumerate(GROUPS):
@@ -198,7 +225,7 @@ def _muscle_records() -> list[float]:
 
 def _path_records() -> list[float]:
     """Per group: number of terms, then per term the 7 leg-DOF exponents and the coefficient."""
-    paths = _data()["paths"]
+    paths = model_data()["paths"]
     rec: list[float] = [len(GROUPS)]
     for g in GROUPS:
         p = paths[g]
@@ -214,12 +241,11 @@ def _path_records() -> list[float]:
 
 def mjcf(timestep: float = timestep_default) -> str:
     """The model as an MJCF document."""
-    body = _data()["body"]
-    bd = body["bodies"]
-    torso_origin = np.asarray(bd["torso"]["origin_in_pelvis"], float)
-    hat = _segment_inertial([(bd["pelvis"], np.zeros(3)), (bd["torso"], torso_origin)])
+    body = model_data()["body"]
+    torso_origin = trunk_geometry()["torso_origin"]
+    hat = hat_inertial()
     hat_mj = (hat[0], _OS_TO_MJ @ hat[1], _OS_TO_MJ @ hat[2] @ _OS_TO_MJ.T)
-    contact = _data()["contact"]
+    contact = model_data()["contact"]
     sites = " ".join(f"contact_{s}_{n}" for s in SIDES for n in body["contact_points"])
     config = "".join(f'<config key="{k}" value="{v!r}"/>' for k, v in contact.items())
     config += f'<config key="contact_sites" value="{sites}"/>'
@@ -310,7 +336,7 @@ def body_outputs(model: mujoco.MjModel, sensordata: np.ndarray) -> BodyOutputs:
 def describe() -> dict:
     """Segments, DOFs, muscles and total mass: the contract of `jumpsim model --json`."""
     m = build()
-    mus = _data()["muscles"]
+    mus = model_data()["muscles"]
     segments = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, b) for b in range(1, m.nbody)]
     dofs = [{"name": n, "range_rad": [-10.0, 10.0] if n.endswith(("tx", "ty")) else
              ([0.0, 3.0] if n == "root_tz" else [-math.pi, math.pi])} for n in ROOT_DOFS]
