@@ -78,7 +78,8 @@ def _truncated(traj, n):
 def test_every_format_writes_its_files(run):
     out = run["out"]
     expected = ["trajectory.npz", "jump.bvh", "jump.glb", "coordinates.mot", "grf.mot",
-                "grf_external_loads.xml", "coordinates.csv", "bcm.csv", "grf.csv", "muscles.csv",
+                "grf_external_loads.xml", "joint_moments.sto", "inverse_dynamics_setup.xml", "model.osim",
+                "coordinates.csv", "bcm.csv", "grf.csv", "muscles.csv",
                 "jump.mp4", "jump.gif", "filmstrip.png", "summary.json", "report.html"]
     expected += [f"{p}.{e}" for p in ("joint_angles", "grf", "segment_power", "muscles", "bcm")
                  for e in ("png", "svg")]
@@ -245,23 +246,46 @@ def test_grf_mot_external_loads_layout(run):
     traj = run["traj"]
     header, labels, v = _parse_mot(run["out"] / "grf.mot")
     col = {n: v[:, i] for i, n in enumerate(labels)}
+    bodies = ("calcn_l", "toes_l", "calcn_r", "toes_r")  # the Trajectory's contact body order
+    for b, body in enumerate(bodies):
+        f, cop = traj.contact_force[:, b], traj.contact_cop[:, b]
+        np.testing.assert_allclose(col[f"{body}_ground_force_vx"], f[:, 0], atol=1e-6)
+        np.testing.assert_allclose(col[f"{body}_ground_force_vy"], f[:, 2], atol=1e-6)
+        np.testing.assert_allclose(col[f"{body}_ground_force_vz"], -f[:, 1], atol=1e-6)
+        loaded = f[:, 2] > 1.0
+        np.testing.assert_allclose(col[f"{body}_ground_force_px"][loaded], cop[loaded, 0], atol=1e-8)
+        np.testing.assert_allclose(col[f"{body}_ground_force_pz"][loaded], -cop[loaded, 1], atol=1e-8)
+        # the free moment is about the vertical: OpenSim's y
+        np.testing.assert_allclose(col[f"{body}_ground_torque_y"][loaded], traj.contact_free_moment[loaded, b],
+                                   atol=1e-8)
+        assert np.all(col[f"{body}_ground_torque_x"] == 0) and np.all(col[f"{body}_ground_torque_z"] == 0)
+    # per foot, the foot's and the toes' shares add up to the whole foot's force
     for side, i in (("l", 0), ("r", 1)):
-        for a in ("vx", "vy", "vz", "px", "py", "pz"):
-            assert f"{side}_ground_force_{a}" in col
-        for a in "xyz":
-            assert f"{side}_ground_torque_{a}" in col
-        np.testing.assert_allclose(col[f"{side}_ground_force_vx"], traj.grf[:, i, 0], atol=1e-6)
-        np.testing.assert_allclose(col[f"{side}_ground_force_vy"], traj.grf[:, i, 2], atol=1e-6)
-        np.testing.assert_allclose(col[f"{side}_ground_force_vz"], -traj.grf[:, i, 1], atol=1e-6)
-        loaded = traj.grf[:, i, 2] > 1.0
-        np.testing.assert_allclose(col[f"{side}_ground_force_px"][loaded], traj.cop[loaded, i, 0], atol=1e-8)
-        np.testing.assert_allclose(col[f"{side}_ground_force_pz"][loaded], -traj.cop[loaded, i, 1], atol=1e-8)
+        total = col[f"calcn_{side}_ground_force_vy"] + col[f"toes_{side}_ground_force_vy"]
+        np.testing.assert_allclose(total, traj.grf[:, i, 2], rtol=1e-9, atol=1e-6)
     k = takeoff_index(traj)
-    assert col["r_ground_force_vy"][:k].min() > 0
+    assert col["calcn_r_ground_force_vy"][:k].min() > 0
     xml = ET.parse(run["out"] / "grf_external_loads.xml").getroot()
     assert xml.find("ExternalLoads/datafile").text == "grf.mot"
-    ids = {e.find("force_identifier").text for e in xml.iter("ExternalForce")}
-    assert ids == {"r_ground_force_v", "l_ground_force_v"}
+    applied = {e.find("applied_to_body").text: e.find("force_identifier").text for e in xml.iter("ExternalForce")}
+    assert applied == {b: f"{b}_ground_force_v" for b in bodies}
+
+
+def test_joint_moments_sto_names_the_generalized_forces_as_opensim_does(run):
+    traj, model = run["traj"], run["model"]
+    header, labels, v = _parse_mot(run["out"] / "joint_moments.sto")
+    assert header["inDegrees"] == "no"
+    expected = {f"{c}_moment" for c in GAIT2392_COORDINATES if not c.startswith(("lumbar", "pelvis_t"))}
+    assert set(labels) == {"time"} | expected | {f"pelvis_t{a}_force" for a in "xyz"}
+    col = {n: v[:, i] for i, n in enumerate(labels)}
+    for j in range(1, model.njnt):
+        name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, j)
+        np.testing.assert_allclose(col[f"{name}_moment"], traj.joint_moment[:, model.jnt_dofadr[j]], atol=1e-6)
+    assert all(np.all(col[n] == 0) for n in labels if n.startswith("pelvis"))
+    assert np.all(traj.joint_moment[:, :6] == 0)  # nothing acts at the root
+    # during the push-off the knee extensors work: a knee extension (positive) moment
+    k = takeoff_index(traj)
+    assert np.median(col["knee_angle_r_moment"][:k]) > 50
 
 
 def test_mot_files_open_in_opensim(run):

@@ -7,8 +7,9 @@ Formats (FORMATS) and the files each writes into out_dir:
     npz    trajectory.npz                    every array of the Trajectory, and segment_power (n, 4) W
     bvh    jump.bvh                          skeleton animation (Y up, cm, Z-X-Y Euler), see export.bvh
     glb    jump.glb                          glTF 2.0 binary, node per segment, see export.gltf
-    mot    coordinates.mot, grf.mot, grf_external_loads.xml, joint_moments.sto   OpenSim (gait2392 names),
-           see export.opensim; model.osim, the body as an OpenSim model, see export.osim_model
+    mot    coordinates.mot, grf.mot, grf_external_loads.xml, joint_moments.sto, inverse_dynamics_setup.xml
+           OpenSim (gait2392 names), see export.opensim; model.osim, the body as an OpenSim model, see
+           export.osim_model
     csv    coordinates.csv, bcm.csv, grf.csv, muscles.csv     tables with units, see export.tables
     mp4    jump.mp4                          real-time video, side view
     gif    jump.gif                          real-time animation (half size)
@@ -124,6 +125,7 @@ def write_outputs(traj: Trajectory, out_dir, formats: set[str] | None = None, me
                  "grf_mot": ("grf.mot", opensim.grf_text(traj)),
                  "external_loads": ("grf_external_loads.xml", opensim.external_loads_xml("grf.mot")),
                  "joint_moments": ("joint_moments.sto", opensim.joint_moments_text(traj, model)),
+                 "id_setup": ("inverse_dynamics_setup.xml", opensim.inverse_dynamics_setup_xml(traj)),
                  "osim": ("model.osim", osim_text())}
         for key, (name, text) in texts.items():
             paths[key] = atomic_write(out / name, lambda tmp, t=text: tmp.write_text(t))

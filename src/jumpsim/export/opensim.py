@@ -1,7 +1,8 @@
 """OpenSim files: a motion (.mot) of gait2392's generalized coordinates, the ground reaction forces
 (.mot) per contact body in OpenSim's external-loads layout with an ExternalLoads .xml that applies
 them, and the generalized forces jumpsim applied at each joint (.sto, named as OpenSim's inverse
-dynamics names its results). The model they play on: export.osim_model (model.osim).
+dynamics names its results), and an inverse-dynamics setup that runs on them (the OpenSim
+application's Tools > Inverse Dynamics > Load). The model they play on: export.osim_model (model.osim).
 
 Coordinates: the leg DOFs carry gait2392's names, axes and signs (our hinge angles are its coordinate
 values); pelvis_tilt/list/rotation are the body-fixed Z-X-Y Euler angles of the pelvis in OpenSim's
@@ -158,6 +159,27 @@ def joint_moments_text(traj: Trajectory, model: mujoco.MjModel) -> str:
                      ["Generalized forces jumpsim applied at each joint (muscles, passive moments, stiffness,",
                       "damping, joint limits), N m (N for translations), named as OpenSim's inverse dynamics",
                       "names its results. Pelvis: 0 (nothing acts at the root). Lumbar: locked, not listed."])
+
+
+def inverse_dynamics_setup_xml(traj: Trajectory) -> str:
+    """An InverseDynamicsTool setup over the whole motion: model.osim, the unfiltered coordinates.mot and
+    the per-body loads; it excludes every force of the model (forces_to_exclude All: its muscles and
+    its contact springs, whose force the external loads already carry), so that the results are the
+    net generalized forces; written to inverse_dynamics.sto beside it."""
+    return f"""<?xml version="1.0" encoding="UTF-8" ?>
+<OpenSimDocument Version="40000">
+  <InverseDynamicsTool name="jumpsim_inverse_dynamics">
+    <results_directory>.</results_directory>
+    <model_file>model.osim</model_file>
+    <time_range>{traj.time[0]!r} {traj.time[-1]!r}</time_range>
+    <forces_to_exclude>All</forces_to_exclude>
+    <external_loads_file>grf_external_loads.xml</external_loads_file>
+    <coordinates_file>coordinates.mot</coordinates_file>
+    <lowpass_cutoff_frequency_for_coordinates>-1</lowpass_cutoff_frequency_for_coordinates>
+    <output_gen_force_file>inverse_dynamics.sto</output_gen_force_file>
+  </InverseDynamicsTool>
+</OpenSimDocument>
+"""
 
 
 def read_sto(path: Path) -> tuple[dict[str, str], list[str], np.ndarray]:

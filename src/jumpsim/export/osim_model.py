@@ -14,8 +14,8 @@ As well as OpenSim allows:
 - muscles: the 13 groups per side as Thelen2003Muscle with Table 1's F_max, L_opt, L_slack and
   pennation (model/muscles.toml); their paths are FunctionBasedPath with jumpsim's path polynomials
   (model/muscle_paths.json, plus path_offset_m) as MultivariatePolynomialFunction, or, for a path
-  that wraps beyond a hip flexion angle (hip_wrap_deg), as an ExpressionBasedFunction of the same
-  polynomial and its linear continuation (the plugin's rule). Thelen's Hill curves are not jumpsim's
+  that wraps beyond a hip flexion angle (hip_wrap_deg), as ExpressionBasedFunctions of the same
+  polynomial for its length and moment arms, continued beyond the wrap as the plugin does. Thelen's Hill curves are not jumpsim's
   (van Soest & Bobbert); the constants that map one to one are read from the C equations.
 - foot contact: an ExponentialContactForce (Simbody's exponential spring) at each of jumpsim's
   contact points with its normal and friction parameters (model/contact.toml).
@@ -204,37 +204,53 @@ def path_polynomial(group: str) -> tuple[list[str], int, np.ndarray]:
     return dofs, order, out
 
 
-def _monomial(coef: float, factors: list[tuple[str, int]]) -> str:
-    return "*".join([f"({_num(coef)})"] + [f"{v}^{e}" if e > 1 else v for v, e in factors if e > 0])
+def _polynomial(terms: list[tuple[float, tuple[int, ...]]], names: list[str]) -> str:
+    """sum_k c_k prod_j names_j^e_kj as a Lepton expression (names: variables or sub-expressions)."""
+    def monomial(c, e):
+        return "*".join([f"({_num(c)})"] + [f"{n}^{x}" if x > 1 else n for n, x in zip(names, e) if x > 0])
+    return " + ".join(monomial(c, e) for c, e in terms) or "0"
 
 
-def wrapped_path_expression(group: str) -> str:
-    """The path length of a group that wraps beyond hip flexion q_w, as a Lepton expression of its DOF
-    names (the plugin's rule): L(min(h, q_w), ...) + max(h - q_w, 0) dL/dh(q_w, ...) + offset."""
+def _partial(terms, j: int) -> list[tuple[float, tuple[int, ...]]]:
+    return [(c * e[j], e[:j] + (e[j] - 1,) + e[j + 1:]) for c, e in terms if e[j] > 0]
+
+
+def wrapped_path_expressions(group: str) -> tuple[str, list[str]]:
+    """A group that wraps beyond hip flexion q_w, as the plugin computes it: the length
+    L(min(h, q_w), ...) + max(h - q_w, 0) dL/dh(q_w, ...) + offset, and each DOF's moment arm
+    -dL/dq_j(min(h, q_w), ...) (beyond q_w the wrap keeps the hip's arm and, on the other DOFs, the arm
+    at q_w), as Lepton expressions of the group's DOF names."""
     dofs, exps, coefs = _terms(group)
     mus = model_data()["muscles"][group]
-    wrap = math.radians(mus["hip_wrap_deg"])
+    w = _num(math.radians(mus["hip_wrap_deg"]))
     h = dofs.index("hip_flexion")
-    names = [f"min(hip_flexion,{_num(wrap)})" if k == h else d for k, d in enumerate(dofs)]
-    length = [_monomial(c, list(zip(names, e))) for e, c in zip(exps, coefs)]
-    slope = [_monomial(c * e[h] * wrap ** (e[h] - 1), [(d, x) for k, (d, x) in enumerate(zip(dofs, e)) if k != h])
-             for e, c in zip(exps, coefs) if e[h] > 0]
-    return (f"{_num(mus.get('path_offset_m', 0.0))} + " + " + ".join(length)
-            + f" + max(hip_flexion-{_num(wrap)},0)*(" + " + ".join(slope) + ")")
+    at = lambda value: [value if k == h else d for k, d in enumerate(dofs)]  # noqa: E731
+    terms = list(zip(coefs, exps))
+    wrapped = at(f"min(hip_flexion,{w})")
+    length = (f"{_num(mus.get('path_offset_m', 0.0))} + {_polynomial(terms, wrapped)}"
+              f" + max(hip_flexion-{w},0)*({_polynomial(_partial(terms, h), at(f'({w})'))})")
+    return length, [f"-({_polynomial(_partial(terms, j), wrapped)})" for j in range(len(dofs))]
+
+
+def _expression_function(parent: ET.Element, tag: str, expression: str, dofs: list[str]) -> None:
+    f = _sub(parent, "ExpressionBasedFunction", name=tag)
+    _sub(f, "expression", expression)
+    _sub(f, "variables", " ".join(dofs))
 
 
 def _path(parent: ET.Element, group: str, side: str) -> None:
     path = _sub(parent, "FunctionBasedPath", name="path")
     dofs = model_data()["paths"][group]["dofs"]
     _sub(path, "coordinate_paths", " ".join(f"/jointset/{JOINT_OF_DOF[d]}_{side}/{d}_{side}" for d in dofs))
-    fn = _sub(path, "length_function")
     if "hip_wrap_deg" in model_data()["muscles"][group]:
-        f = _sub(fn, "ExpressionBasedFunction", name="function")
-        _sub(f, "expression", wrapped_path_expression(group))
-        _sub(f, "variables", " ".join(dofs))
+        length, arms = wrapped_path_expressions(group)
+        _expression_function(_sub(path, "length_function"), "function", length, dofs)
+        arm_functions = _sub(path, "moment_arm_functions")
+        for dof, arm in zip(dofs, arms):
+            _expression_function(arm_functions, f"moment_arm_{dof}", arm, dofs)
     else:
         dofs, order, coefs = path_polynomial(group)
-        f = _sub(fn, "MultivariatePolynomialFunction", name="function")
+        f = _sub(_sub(path, "length_function"), "MultivariatePolynomialFunction", name="function")
         _sub(f, "coefficients", coefs)
         _sub(f, "dimension", str(len(dofs)))
         _sub(f, "order", str(order))

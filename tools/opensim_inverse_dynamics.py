@@ -1,0 +1,101 @@
+"""OpenSim's inverse dynamics on a jump jumpsim exported, against the joint moments jumpsim applied.
+
+What it does
+    Runs OpenSim's InverseDynamicsTool from OUT/inverse_dynamics_setup.xml (OUT/model.osim, the
+    unfiltered OUT/coordinates.mot, the per-body loads of OUT/grf_external_loads.xml, every force of
+    the model excluded) over the push-off: from the first sample to take-off, the first sample whose
+    total vertical ground force is below 1 % of body weight (jumpsim's definition). OpenSim fits
+    quintic splines through the coordinates (at the 0.5 ms simulation step) and differentiates them.
+    Compares its results with OUT/joint_moments.sto: the pelvis residuals (jumpsim applies nothing
+    at the root) and, per leg DOF, the RMS and largest difference.
+
+Inputs
+    OUT         a directory written by `jumpsim simulate --out OUT` with the mot format
+    --start, --end   the time window (s), instead of the push-off
+
+Outputs
+    OUT/inverse_dynamics.sto (OpenSim's results) and one JSON line on stdout:
+    {"window_s", "samples", "body_weight_n", "residual_force_max_n", "residual_force_max_bw",
+     "residual_moment_max_nm", "rms_difference_nm": {dof: ...}, "max_difference_nm": {dof: ...}}
+
+Run from the repository root, with the [opensim] extra installed::
+
+    jumpsim simulate --out /tmp/jump --formats mot,npz
+    .venv/bin/python tools/opensim_inverse_dynamics.py /tmp/jump
+
+Takes about 2 s.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+import opensim as osim
+
+from jumpsim.export.opensim import read_sto
+from jumpsim.model import LEG_DOFS
+from jumpsim.simulate import first_takeoff_sample
+
+PELVIS_FORCES = ("pelvis_tx_force", "pelvis_ty_force", "pelvis_tz_force")
+PELVIS_MOMENTS = ("pelvis_tilt_moment", "pelvis_list_moment", "pelvis_rotation_moment")
+
+
+def body_weight_n(out: Path) -> float:
+    model = osim.Model(str(out / "model.osim"))
+    state = model.initSystem()
+    return model.getTotalMass(state) * -model.getGravity().get(1)
+
+
+def pushoff(out: Path, weight_n: float) -> tuple[float, float]:
+    """From the first sample to take-off, from grf.mot."""
+    _, labels, values = read_sto(out / "grf.mot")
+    fz = sum(values[:, i] for i, n in enumerate(labels) if n.endswith("_ground_force_vy"))
+    k = first_takeoff_sample(fz, weight_n)
+    return float(values[0, 0]), float(values[-1 if k is None else k, 0])
+
+
+def inverse_dynamics(out: Path, start: float, end: float) -> dict[str, np.ndarray]:
+    """OpenSim's generalized forces by column name ("time" too), from the setup jumpsim wrote."""
+    tool = osim.InverseDynamicsTool(str(out / "inverse_dynamics_setup.xml"))
+    tool.setStartTime(start)
+    tool.setEndTime(end)
+    tool.run()
+    table = osim.TimeSeriesTable(str(out / tool.getOutputGenForceFileName()))
+    values = table.getMatrix().to_numpy()
+    cols = {n: values[:, i] for i, n in enumerate(table.getColumnLabels())}
+    return {"time": np.array(table.getIndependentColumn()), **cols}
+
+
+def compare(out, start: float | None = None, end: float | None = None) -> dict:
+    out = Path(out)
+    osim.Logger.setLevelString("error")  # gait2392's display meshes live with the OpenSim application
+    weight = body_weight_n(out)
+    if start is None or end is None:
+        start, end = pushoff(out, weight)
+    _, labels, values = read_sto(out / "joint_moments.sto")
+    ours = dict(zip(labels, values.T))
+    theirs = inverse_dynamics(out, start, end)
+    rows = np.searchsorted(ours["time"], theirs["time"] - 1e-9)
+    assert np.allclose(ours["time"][rows], theirs["time"], atol=1e-9), "inverse dynamics sampled off the motion"
+    diff = {f"{d}_{s}": theirs[f"{d}_{s}_moment"] - ours[f"{d}_{s}_moment"][rows] for s in "rl" for d in LEG_DOFS}
+    force = max(float(np.abs(theirs[n]).max()) for n in PELVIS_FORCES)
+    return {"window_s": [start, end], "samples": len(rows), "body_weight_n": weight,
+            "residual_force_max_n": force, "residual_force_max_bw": force / weight,
+            "residual_moment_max_nm": max(float(np.abs(theirs[n]).max()) for n in PELVIS_MOMENTS),
+            "rms_difference_nm": {k: float(np.sqrt(np.mean(v ** 2))) for k, v in diff.items()},
+            "max_difference_nm": {k: float(np.abs(v).max()) for k, v in diff.items()}}
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("out", help="a directory written by jumpsim simulate --out (mot format)")
+    p.add_argument("--start", type=float, default=None)
+    p.add_argument("--end", type=float, default=None)
+    a = p.parse_args(argv)
+    print(json.dumps(compare(a.out, a.start, a.end)))
+
+
+if __name__ == "__main__":
+    main()
