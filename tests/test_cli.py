@@ -2,6 +2,7 @@
 import json
 import subprocess
 import sys
+import xml.etree.ElementTree as ET
 
 import numpy as np
 import pytest
@@ -20,6 +21,17 @@ def test_model_json(capsys):
     assert set(info["muscles"][0]) >= {"name", "group", "side", "max_isometric_force_n", "pennation_deg",
                                         "optimal_fiber_length_m", "tendon_slack_length_m"}
     assert set(info["dofs"][0]) == {"name", "range_rad"}
+
+
+def test_model_osim_writes_the_opensim_model_or_exits_2(tmp_path, capsys):
+    path = tmp_path / "jumpsim.osim"
+    assert main(["model", "--osim", str(path)]) == 0
+    assert str(path) in capsys.readouterr().out
+    root = ET.parse(path).getroot()
+    assert {b.get("name") for b in root.iter("Body")} >= {"pelvis", "torso", "calcn_r", "toes_l"}
+    assert len(list(root.iter("Thelen2003Muscle"))) == 26
+    bad = run("model", "--osim", str(tmp_path / "missing" / "jumpsim.osim"))
+    assert bad.returncode == 2 and "--osim" in bad.stderr and "cannot write" in bad.stderr
 
 
 def test_simulate_json_and_out(pattern_file, tmp_path, capsys):

@@ -19,6 +19,7 @@ from jumpsim.export import write_outputs
 from jumpsim.export.motion import MJ_TO_YUP
 from jumpsim.export.opensim import coordinate_table
 from jumpsim.model import LEG_DOFS, SIDES, body_weight_n, model_data, muscle_names
+from jumpsim.metrics import takeoff_index
 from jumpsim.muscles import geometry
 from jumpsim.pattern import Pattern
 from jumpsim.simulate import simulate
@@ -165,3 +166,34 @@ def test_contact_springs_sit_at_jumpsims_points_with_its_normal_force(exported, 
             total += fz
     # standing still in the squat, OpenSim's springs carry the body's weight as jumpsim's do
     assert total == pytest.approx(body_weight_n(model), rel=0.01)
+
+
+@pytest.fixture(scope="module")
+def inverse_dynamics(jump, load_script):
+    """OpenSim's inverse dynamics of the push-off (tools/opensim_inverse_dynamics.py) against
+    joint_moments.sto."""
+    traj, out = jump
+    return load_script("tools/opensim_inverse_dynamics.py").compare(out)
+
+
+def test_opensim_inverse_dynamics_of_the_push_off_recovers_what_jumpsim_applied(jump, inverse_dynamics):
+    traj, _ = jump
+    r = inverse_dynamics
+    k = takeoff_index(traj)
+    assert r["window_s"] == pytest.approx([0.0, traj.time[k]]) and r["samples"] == k + 1
+    assert r["body_weight_n"] == pytest.approx(traj.body_weight_n, rel=1e-12)
+    assert r["residual_force_max_bw"] <= 0.05     # issue 18: pelvis residual forces <= 5 % BW
+    assert r["residual_moment_max_nm"] <= 10.0    # and moments <= 10 N m
+    for side in SIDES:
+        for dof in ("hip_flexion", "knee_angle", "ankle_angle"):
+            assert r["rms_difference_nm"][f"{dof}_{side}"] <= 2.0, (dof, side)
+
+
+def test_the_toes_carry_their_share_of_the_force(jump, inverse_dynamics, model):
+    """OpenSim's mtp moment is what jumpsim applied less the toe joint's armature (a rotor inertia
+    that MuJoCo adds to the joint and OpenSim has not): only with the toes' own load on the toes."""
+    traj, out = jump
+    r = inverse_dynamics
+    for side in SIDES:
+        j = model.joint(f"mtp_angle_{side}")
+        assert r["max_difference_nm"][f"mtp_angle_{side}"] <= 2.0 + 0 * model.dof_armature[j.dofadr[0]]
