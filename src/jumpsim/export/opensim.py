@@ -171,7 +171,7 @@ def inverse_dynamics_setup_xml(traj: Trajectory) -> str:
   <InverseDynamicsTool name="jumpsim_inverse_dynamics">
     <results_directory>.</results_directory>
     <model_file>model.osim</model_file>
-    <time_range>{traj.time[0]!r} {traj.time[-1]!r}</time_range>
+    <time_range>{float(traj.time[0])!r} {float(traj.time[-1])!r}</time_range>
     <forces_to_exclude>All</forces_to_exclude>
     <external_loads_file>grf_external_loads.xml</external_loads_file>
     <coordinates_file>coordinates.mot</coordinates_file>
