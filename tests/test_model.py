@@ -1,16 +1,23 @@
 """The model as built from its data files: the contract of `jumpsim model --json`, Table 1,
-gait2392's segments, the plugin requirement, and the validated moment arms."""
+gait2392's segments, the plugin requirement, the validated moment arms, and the records and sensor
+layout the builder and the plugin share."""
+import dataclasses
 import json
 import math
 import subprocess
 import sys
+import tomllib
 from pathlib import Path
 
 import mujoco
 import numpy as np
 import pytest
 
-from jumpsim.model import GROUPS, describe, mjcf
+import jumpsim.model as model_package
+from jumpsim import native
+from jumpsim.model import (
+    GROUPS, LEG_DOFS, SIDES, BodyOutputs, body_outputs, contact_bodies, describe, mjcf, muscle_names,
+)
 from jumpsim.muscles import geometry
 
 TABLE_1 = {  # the paper's Table 1: F_max, pennation, L_opt, L_slack
@@ -119,3 +126,101 @@ def test_fibres_work_between_half_and_one_and_a_half_optimal_lengths(model, squa
             lows, highs = np.minimum(lows, x), np.maximum(highs, x)
     for i, g in enumerate(GROUPS):
         assert 0.5 <= lows[13 + i] and highs[13 + i] <= 1.5, f"{g}: {lows[13 + i]:.2f}..{highs[13 + i]:.2f}"
+
+
+def _path_length(paths, group, q):
+    """A group's path polynomial (muscle_paths.json) at leg angles q (dict by DOF)."""
+    p = paths[group]
+    x = [q[dof] for dof in p["dofs"]]
+    return sum(c * np.prod(np.power(x, e)) for c, e in zip(p["coefficients"], p["exponents"]))
+
+
+@pytest.mark.parametrize("hip_flexion", [0.9, 1.75])  # below and beyond the wrap angles (75 deg)
+def test_the_muscle_and_path_records_the_builder_writes_are_what_the_plugin_reads(model, squat, hip_flexion):
+    """The plugin's muscle-tendon lengths are each group's path polynomial (muscle_paths.json, its
+    exponents on the plugin's leg DOFs) plus the muscle's offset on the muscle's side, continued
+    linearly in hip flexion beyond the muscle's wrap angle; its tendon forces are the C equation with
+    the MuscleTable's parameters: both read from the records the builder wrote in the layout the plugin
+    publishes."""
+    from jumpsim.muscles import MuscleTable
+    layout, table = native.layout(), MuscleTable.of(model)
+    assert LEG_DOFS == layout.leg_dofs and len(layout.leg_dofs) == 7
+    assert len(model.numeric("jumpsim_muscles").data) == len(layout.muscle_record) * model.nu
+    wrap = np.asarray(model.numeric("jumpsim_muscles").data).reshape(model.nu, -1)[:, layout.muscle_record.index("hip_wrap")]
+    data = mujoco.MjData(model)
+    squat.to_data(model, data)
+    q = {side: {dof: 0.03 * (i + 1) * sign for i, dof in enumerate(LEG_DOFS)} for side, sign in (("l", 1), ("r", -1))}
+    for side in SIDES:
+        q[side]["hip_flexion"], q[side]["knee_angle"] = hip_flexion, -1.2
+        for dof, value in q[side].items():
+            data.qpos[model.joint(f"{dof}_{side}").qposadr[0]] = value
+    length, _ = geometry(model, data)
+    paths = json.loads((Path(model_package.__file__).parent / "muscle_paths.json").read_text())["groups"]
+    force = body_outputs(model, data.sensordata).muscle_force
+    for i, name in enumerate(muscle_names()):
+        group, side = name.rsplit("_", 1)
+        assert (GROUPS[table.group[i]], SIDES[table.side[i]]) == (group, side)
+        past = hip_flexion - wrap[i]
+        if past <= 0:
+            expected = _path_length(paths, group, q[side])
+        else:  # the path wraps: the length and slope at the wrap angle
+            at = lambda h: _path_length(paths, group, q[side] | {"hip_flexion": h})  # noqa: E731
+            expected = at(wrap[i]) + (at(wrap[i] + 1e-6) - at(wrap[i] - 1e-6)) / 2e-6 * past
+        assert length[i] == pytest.approx(table.offset[i] + expected, abs=1e-8), name  # MJCF has 9 digits
+        l_ce = data.act[model.actuator(name).actadr[0] + 1]
+        assert force[i] == native.load().jumpsim_tendon_force(native.doubles(table.params[i]), length[i], l_ce)
+    assert (hip_flexion > wrap).any() == (hip_flexion > 1)  # the deep posture tests the wrapping paths
+    assert table.params[:13] == pytest.approx(np.array([MODEL_TABLE[g] for g in GROUPS]) * [1, math.pi / 180, 1, 1])
+
+
+def test_the_plugin_reads_every_contact_parameter_by_name(model, squat):
+    """Per contact body, the plugin's force is the sum over its points of the exponential spring
+    (d0, d1, d2, cz) and the friction spring (kp, kv, capped at mu fz with mu blending from mu_static
+    to mu_kinetic over v_transition), with contact.toml's values for the names the plugin publishes;
+    its centre of pressure and free moment are those of a force plate in the ground plane; each foot's
+    force is its bodies' sum."""
+    c = tomllib.loads((Path(model_package.__file__).parent / "contact.toml").read_text())
+    assert native.layout().contact_parameters == tuple(c)
+    data = mujoco.MjData(model)
+    squat.to_data(model, data)
+    v, stretch = np.array([0.02, -0.01, -0.05]), np.array([0.001, -0.0005])
+    data.qvel[:3] = v  # the whole body translates: every contact point moves at v
+    data.plugin_state[:] = np.tile(stretch, model.plugin_statenum[0] // 2)
+    mujoco.mj_forward(model, data)
+    out = body_outputs(model, data.sensordata)
+    mu = c["mu_kinetic"] + (c["mu_static"] - c["mu_kinetic"]) / (1 + (np.hypot(*v[:2]) / c["v_transition"]) ** 2)
+    capped = []
+    for k, body in enumerate(contact_bodies(model)):
+        sites = [i for i in range(model.nsite) if model.site(i).name.startswith("contact_")
+                 and model.body(model.site_bodyid[i]).name == body]
+        p = data.site_xpos[sites]
+        fz = c["d1"] * np.exp(-c["d2"] * (p[:, 2] - c["d0"])) * (1 - c["cz"] * v[2])
+        spring = -c["kp"] * stretch - c["kv"] * v[:2]
+        cap = np.minimum(1.0, mu * fz / np.hypot(*spring))
+        capped += list(cap < 1)
+        f = np.column_stack([np.outer(cap, spring), fz])
+        np.testing.assert_allclose(out.contact_force[k], f.sum(axis=0), rtol=1e-12)
+        moment = np.cross(p, f).sum(axis=0)
+        cop = np.array([-moment[1], moment[0], 0.0]) / f[:, 2].sum()
+        np.testing.assert_allclose(out.contact_cop[k], cop, rtol=1e-12)
+        free = moment[2] - (cop[0] * f[:, 1].sum() - cop[1] * f[:, 0].sum())
+        assert out.contact_free_moment[k] == pytest.approx(free, abs=1e-9)
+    assert any(capped) and not all(capped)  # both branches of the friction
+    np.testing.assert_allclose(out.grf, out.contact_force.reshape(2, 2, 3).sum(axis=1), rtol=1e-12)
+
+
+def test_the_sensor_layout_is_the_plugins(model):
+    """The plugin's sensor holds exactly the parts BodyOutputs reads, back to back, sized by the
+    model's sides, contact bodies, muscles and DOFs; the record of jumpsim_contact_normal follows the
+    published names."""
+    layout = native.sensor_layout(model)
+    assert list(layout.parts) == [f.name for f in dataclasses.fields(BodyOutputs)]
+    assert layout.rows == {"side": 2, "contact_body": 4, "muscle": model.nu, "dof": model.nv}
+    assert contact_bodies(model) == ["foot_l", "toes_l", "foot_r", "toes_r"]
+    assert model.sensor("body_outputs").dim[0] == layout.size == 12 + 4 * 7 + model.nu + 2 * model.nv
+    offsets = [offset for offset, _, _ in layout.parts.values()]
+    sizes = [rows * cols for _, rows, cols in layout.parts.values()]
+    assert offsets == list(np.cumsum([0] + sizes[:-1]))
+    out = body_outputs(model, np.zeros((5, 3, model.nsensordata)))
+    assert out.grf.shape == (5, 3, 2, 3) and out.contact_free_moment.shape == (5, 3, 4)
+    assert out.joint_moment.shape == (5, 3, model.nv)

@@ -115,7 +115,9 @@ def test_riener_edrich_passive_moments_are_small_mid_range_and_stiff_at_the_ends
 
 def test_exponential_contact_spring():
     d0, d1, d2, cz = 0.0065905, 0.5336, 1150.0, 0.5
-    params = native.doubles([d0, d1, d2, cz, 2000.0, 89.44, 0.7, 0.5, 0.05])
+    values = {"d0": d0, "d1": d1, "d2": d2, "cz": cz, "kp": 2000.0, "kv": 89.44, "mu_static": 0.7, "mu_kinetic": 0.5,
+              "v_transition": 0.05}
+    params = native.doubles(native.record(native.layout().contact_parameters, values))
     assert lib.jumpsim_contact_normal(params, d0, 0.0) == pytest.approx(d1)
     assert lib.jumpsim_contact_normal(params, 0.0, 0.0) == pytest.approx(d1 * math.exp(d2 * d0))
     assert lib.jumpsim_contact_normal(params, 0.0, -0.5) == pytest.approx(d1 * math.exp(d2 * d0) * 1.25)

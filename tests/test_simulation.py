@@ -123,7 +123,58 @@ def test_trajectory_shapes(example, model):
     n = len(example.time)
     assert example.qpos.shape == (n, model.nq) and example.grf.shape == (n, 2, 3)
     assert example.activation.shape == (n, 26) and example.muscle_force.shape == (n, 26)
+    assert example.joint_moment.shape == (n, model.nv) and example.contact_force.shape == (n, 4, 3)
+    assert example.contact_cop.shape == (n, 4, 3) and example.contact_free_moment.shape == (n, 4)
+    assert example.contact_bodies == ["foot_l", "toes_l", "foot_r", "toes_r"]
     assert example.time[1] - example.time[0] == pytest.approx(model.opt.timestep)
+
+
+def test_the_contact_bodies_add_up_to_each_foot(example):
+    """Each foot's force is its calcaneus' and toes' sum and its centre of pressure their vertical
+    force-weighted mean; the toes carry a share late in the push-off; unloaded, a body has neither a
+    centre of pressure nor a free moment."""
+    per_foot = lambda a: a.reshape(len(a), 2, 2, *a.shape[2:])  # noqa: E731  (foot, toes) per side
+    force, cop = per_foot(example.contact_force), per_foot(example.contact_cop)
+    np.testing.assert_allclose(force.sum(axis=2), example.grf, rtol=1e-12, atol=1e-9)
+    fz = example.grf[..., 2]
+    loaded = fz > 1.0
+    mean = (force[..., 2:3] * cop).sum(axis=2)[loaded] / fz[loaded][:, None]
+    np.testing.assert_allclose(mean, example.cop[loaded], atol=1e-12)
+    k = takeoff_index(example)
+    toes = example.contact_force[k - 40:k, [1, 3], 2]
+    assert (toes > 0.05 * example.grf[k - 40:k, :, 2]).all()
+    unloaded = example.contact_force[..., 2] <= 1e-9
+    assert unloaded.any() and not example.contact_cop[unloaded].any()
+    assert not example.contact_free_moment[unloaded].any()
+
+
+def test_the_recorded_motion_obeys_its_equations_of_motion_with_the_net_joint_moments(example, model):
+    """At samples over the push-off, take-off and flight, including every one where a joint presses on
+    its limit: M(q) (qvel[k+1] - qvel[k]) / h + bias(q, qvel) = joint_moment + J^T (each contact
+    body's force at its centre of pressure and its free moment), on every DOF: the joints' moments
+    are the net moments that drive the recorded motion (what inverse dynamics recovers), and the
+    ground's load is exactly the contact bodies' outputs (the root's 6 DOFs, which carry no joint
+    moment)."""
+    import mujoco
+    data = mujoco.MjData(model)
+    h, k_off = model.opt.timestep, takeoff_index(example)
+    lo, hi = model.jnt_range[1:].T  # the hinges, whose qpos follow the root's 7
+    past = (example.qpos[:-1, 7:] < lo) | (example.qpos[:-1, 7:] > hi)
+    at_limit = list(np.nonzero(past.any(axis=1))[0])
+    assert at_limit, "the example jump should press on a joint limit"
+    samples = sorted(set(range(0, k_off + 100, 25)) | set(at_limit[:: max(1, len(at_limit) // 20)]))
+    bodies = [model.body(b).id for b in example.contact_bodies]
+    for k in samples:
+        data.qpos[:], data.qvel[:] = example.qpos[k], example.qvel[k]
+        mujoco.mj_forward(model, data)
+        inertia = np.zeros(model.nv)
+        mujoco.mj_mulM(model, data, inertia, (example.qvel[k + 1] - example.qvel[k]) / h)
+        ground = np.zeros(model.nv)
+        for j, body in enumerate(bodies):
+            free = np.array([0.0, 0.0, example.contact_free_moment[k, j]])
+            mujoco.mj_applyFT(model, data, example.contact_force[k, j], free, example.contact_cop[k, j], body, ground)
+        np.testing.assert_allclose(inertia + data.qfrc_bias - ground, example.joint_moment[k], atol=1e-7)
+    assert not example.joint_moment[:, :6].any()
 
 
 def test_the_muscles_joint_moments_are_their_forces_times_their_moment_arms(example, model):

@@ -21,14 +21,16 @@ class MuscleTable:
     names: list[str]
     group: np.ndarray
     side: np.ndarray
-    params: np.ndarray  # (n, 4): F_max, pennation (rad), L_opt, L_slack
+    params: np.ndarray  # (n, 4): native.layout().muscle_parameters: F_max, pennation (rad), L_opt, L_slack
     offset: np.ndarray
 
     @classmethod
     def of(cls, model: mujoco.MjModel) -> "MuscleTable":
-        rec = np.asarray(model.numeric("jumpsim_muscles").data).reshape(-1, 8)
-        return cls(muscle_names(), rec[:, 0].astype(int), rec[:, 1].astype(int), rec[:, 2:6].copy(),
-                   rec[:, 6].copy())
+        layout = native.layout()
+        rec = np.asarray(model.numeric("jumpsim_muscles").data).reshape(-1, len(layout.muscle_record))
+        col = {name: rec[:, i] for i, name in enumerate(layout.muscle_record)}
+        return cls(muscle_names(), col["group"].astype(int), col["side"].astype(int),
+                   np.stack([col[n] for n in layout.muscle_parameters], axis=1), col["path_offset"].copy())
 
     @property
     def f_max(self) -> np.ndarray:

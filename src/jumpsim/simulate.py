@@ -13,13 +13,13 @@ soon after the take-offs is given (see simulate_many).
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 
 import mujoco
 import numpy as np
 from mujoco import rollout
 
-from jumpsim.model import body_outputs, body_weight_n, build, muscle_names
+from jumpsim.model import BodyOutputs, body_outputs, body_weight_n, build, contact_bodies, muscle_names
 from jumpsim.pattern import Pattern
 from jumpsim.pose import StartState, typical_squat
 
@@ -39,21 +39,37 @@ class SimulationError(RuntimeError):
 
 @dataclass
 class Trajectory:
-    """A simulated jump sampled at every time step (row k is the state at time[k]).
-    GRF, centres of pressure and per-muscle arrays have left first, then right."""
-    time: np.ndarray            # (n,)
-    qpos: np.ndarray            # (n, nq)
-    qvel: np.ndarray            # (n, nv)
-    bcm_pos: np.ndarray         # (n, 3) body centre of mass, m
-    bcm_vel: np.ndarray         # (n, 3)
-    grf: np.ndarray             # (n, 2, 3) ground reaction force per foot, N
-    cop: np.ndarray             # (n, 2, 3) centre of pressure per foot, m
-    excitation: np.ndarray      # (n, 26)
-    activation: np.ndarray      # (n, 26)
-    fiber_length: np.ndarray    # (n, 26) CE length, m
-    muscle_force: np.ndarray    # (n, 26) tendon force, N
-    muscle_moment: np.ndarray   # (n, nv) all muscles' generalized force on each DOF (N m; N on translations)
+    """A simulated jump sampled at every time step (row k is the state at time[k], and the forces the
+    model applied in it). Per foot: left, then right; per muscle: muscle_names; per contact body:
+    contact_bodies (foot_l, toes_l, foot_r, toes_r; "foot" is the calcaneus segment). A centre of
+    pressure is the point of the ground plane about which the contact forces' moment is vertical (as a
+    force plate reports it); the free moment is that vertical moment; both are 0 while unloaded. So the
+    force at the centre of pressure plus the free moment is the ground's load exactly.
+
+    joint_moment is the net generalized force the model applied at each joint over the step from row k
+    to k + 1: muscles, passive joint moments, the stabilizer springs, joint damping and joint-limit
+    forces (everything but gravity, inertia and the ground: what inverse dynamics recovers); 0 on the
+    free root's 6 DOFs. The damping is -B qvel[k+1], as MuJoCo's Euler integrator applies it
+    (implicitly), so the recorded motion obeys M(q) (qvel[k+1] - qvel[k]) / h + bias(q, qvel) =
+    joint_moment + J^T (the contact bodies' forces at their centres of pressure and free moments)."""
+    time: np.ndarray                 # (n,)
+    qpos: np.ndarray                 # (n, nq)
+    qvel: np.ndarray                 # (n, nv)
+    bcm_pos: np.ndarray              # (n, 3) body centre of mass, m
+    bcm_vel: np.ndarray              # (n, 3)
+    grf: np.ndarray                  # (n, 2, 3) ground reaction force per foot, N (the sum of its bodies')
+    cop: np.ndarray                  # (n, 2, 3) centre of pressure per foot, m (its bodies' Fz-weighted mean)
+    excitation: np.ndarray           # (n, 26)
+    activation: np.ndarray           # (n, 26)
+    fiber_length: np.ndarray         # (n, 26) CE length, m
+    muscle_force: np.ndarray         # (n, 26) tendon force, N
+    muscle_moment: np.ndarray        # (n, nv) all muscles' generalized force on each DOF (N m; N on translations)
+    joint_moment: np.ndarray         # (n, nv) net joint moment per DOF, N m (0 on the root)
+    contact_force: np.ndarray        # (n, 4, 3) ground reaction force per contact body, N, world
+    contact_cop: np.ndarray          # (n, 4, 3) its centre of pressure on the ground plane, m
+    contact_free_moment: np.ndarray  # (n, 4) its free moment (vertical, about its COP), N m
     muscle_names: list[str] = field(default_factory=muscle_names)
+    contact_bodies: list[str] = field(default_factory=lambda: contact_bodies(build()))
     body_mass_kg: float = 0.0
     gravity: float = 9.80665
 
@@ -71,7 +87,9 @@ class Trajectory:
                 "bcm_vel": self.bcm_vel, "grf": self.grf, "cop": self.cop, "excitation": self.excitation,
                 "activation": self.activation, "fiber_length": self.fiber_length,
                 "muscle_force": self.muscle_force, "muscle_moment": self.muscle_moment,
-                "muscle_names": np.array(self.muscle_names)}
+                "joint_moment": self.joint_moment, "contact_force": self.contact_force,
+                "contact_cop": self.contact_cop, "contact_free_moment": self.contact_free_moment,
+                "muscle_names": np.array(self.muscle_names), "contact_bodies": np.array(self.contact_bodies)}
 
 
 def _state_slices(model: mujoco.MjModel) -> dict[str, slice]:
@@ -103,7 +121,8 @@ def simulate_many(patterns: list[Pattern], start: StartState | None = None,
                   duration: float = DEFAULT_DURATION_S, *, model: mujoco.MjModel | None = None,
                   nthread: int | None = None, until_takeoff: bool = False,
                   window_s: float | None = None) -> list[Trajectory]:
-    """Simulates every pattern from the same start; nthread defaults to all cores.
+    """Simulates every pattern from the same start on nthread native threads (default: all cores; a
+    single pattern always runs on the calling thread).
 
     until_takeoff: each trajectory ends at its first take-off sample (or at `duration` if it never
     takes off), and only that part must be stable. All are first simulated for `window_s` (default:
@@ -120,7 +139,7 @@ def simulate_many(patterns: list[Pattern], start: StartState | None = None,
     first = nstep
     if until_takeoff and window_s is not None:
         first = min(nstep, _check_duration(window_s, model.opt.timestep))
-    threads = nthread if len(patterns) > 1 else 0
+    threads = nthread if len(patterns) > 1 else 0  # rollout's pool: 0 = the calling thread
     datas = [mujoco.MjData(model) for _ in range(max(1, threads))]
     runs: list = [None] * len(patterns)
     todo = list(range(len(patterns)))
@@ -156,7 +175,16 @@ def _stable(init, state, sensor, timestep) -> bool:
 def simulate(pattern: Pattern, start: StartState | None = None, duration: float = DEFAULT_DURATION_S,
              *, model: mujoco.MjModel | None = None) -> Trajectory:
     """Simulates one pattern (on the calling thread)."""
-    return simulate_many([pattern], start, duration, model=model, nthread=0)[0]
+    return simulate_many([pattern], start, duration, model=model)[0]
+
+
+def _implicit_damping(model, qvel, qvel_next) -> np.ndarray:
+    """The joint damping MuJoCo's Euler integrator applies over each step beyond the sensor's
+    -B qvel[k]: it integrates damping implicitly, (M + h B) qacc = f, which applies -B qvel[k+1]."""
+    off = mujoco.mjtDisableBit.mjDSBL_EULERDAMP | mujoco.mjtDisableBit.mjDSBL_DAMPER
+    if model.opt.integrator != mujoco.mjtIntegrator.mjINT_EULER or model.opt.disableflags & off:
+        return np.zeros_like(qvel)
+    return -model.dof_damping * (qvel_next - qvel)
 
 
 def _trajectory(model, init, state, sensor, control, times) -> Trajectory:
@@ -165,10 +193,10 @@ def _trajectory(model, init, state, sensor, control, times) -> Trajectory:
     act = states[:, sl["act"]]
     bcm = model.sensor("bcm_pos").adr[0]
     vel = model.sensor("bcm_vel").adr[0]
-    body = body_outputs(model, sensor)
+    body = {f.name: getattr(body_outputs(model, sensor), f.name).copy() for f in fields(BodyOutputs)}
+    body["joint_moment"] += _implicit_damping(model, states[:, sl["qvel"]], state[:, sl["qvel"]])
     return Trajectory(time=times, qpos=states[:, sl["qpos"]], qvel=states[:, sl["qvel"]],
                       bcm_pos=sensor[:, bcm:bcm + 3], bcm_vel=sensor[:, vel:vel + 3],
-                      grf=body.grf.copy(), cop=body.cop.copy(), excitation=control,
-                      activation=act[:, 0::2], fiber_length=act[:, 1::2],
-                      muscle_force=body.muscle_force.copy(), muscle_moment=body.muscle_moment.copy(),
-                      body_mass_kg=float(sum(model.body_mass)), gravity=float(-model.opt.gravity[2]))
+                      excitation=control, activation=act[:, 0::2], fiber_length=act[:, 1::2], **body,
+                      contact_bodies=contact_bodies(model), body_mass_kg=float(sum(model.body_mass)),
+                      gravity=float(-model.opt.gravity[2]))

@@ -8,9 +8,9 @@ Nothing else in the package knows the body's numbers; they live in body.toml, mu
 contact.toml and muscle_paths.json.
 """
 from jumpsim.model.builder import (
-    GROUPS, LEG_DOFS, SIDES, BodyOutputs, ModelError, body_outputs, body_weight_n, build, describe, mjcf,
-    muscle_names, timestep_default,
+    GROUPS, LEG_DOFS, SIDES, BodyOutputs, ModelError, body_outputs, body_weight_n, build, contact_bodies, describe,
+    mjcf, muscle_names, timestep_default,
 )
 
 __all__ = ["GROUPS", "LEG_DOFS", "SIDES", "BodyOutputs", "ModelError", "body_outputs", "body_weight_n", "build",
-           "describe", "mjcf", "muscle_names", "timestep_default"]
+           "contact_bodies", "describe", "mjcf", "muscle_names", "timestep_default"]

@@ -9,7 +9,7 @@ import functools
 import json
 import math
 import tomllib
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
@@ -23,8 +23,7 @@ PLUGIN = native.PLUGIN_NAME
 
 GROUPS = ("GMAXI", "GMEDI", "GMINI", "ADDLO", "ADDMA", "ADDBR", "HEXRO",
           "RECTF", "HAMST", "VASTI", "GASTR", "SOLEU", "OPFLE")
-LEG_DOFS = ("hip_flexion", "hip_adduction", "hip_rotation", "knee_angle",
-            "ankle_angle", "subtalar_angle", "mtp_angle")
+LEG_DOFS = native.layout().leg_dofs  # the plugin's: hip_flexion, ..., mtp_angle (joints add _l / _r)
 SIDES = ("l", "r")  # index 0 = left, 1 = right, everywhere (GRF, muscles)
 ROOT_DOFS = ("root_tx", "root_ty", "root_tz", "root_rx", "root_ry", "root_rz")
 timestep_default = 0.0005  # s; explicit Euler with stiff exponential contact (REFERENCE.md 4)
@@ -183,21 +182,31 @@ def _leg_xml(side: str) -> str:
     </body>"""
 
 
+def _in_order(names: tuple[str, ...], values: dict, what: str) -> list:
+    """values in the order of the plugin's record `names`; a ModelError if the two disagree."""
+    if set(names) != set(values):
+        raise ModelError(f"{what}: the plugin reads {sorted(names)}, the model data give {sorted(values)}")
+    return native.record(names, values)
+
+
 def _muscle_records() -> list[float]:
-    """Per muscle: group index, side index, F_max, pennation (rad), L_opt, L_slack, path offset, hip
-    flexion (rad) beyond which the path wraps (1e9: never)."""
+    """Per muscle, the plugin's muscle record (native.layout().muscle_record): group and side index,
+    F_max, pennation (rad), L_opt, L_slack, path offset, hip flexion (rad) beyond which the path
+    wraps (1e9: never)."""
     mus = _data()["muscles"]
     rec = []
     for s, _ in enumerate(SIDES):
         for gi, g in enumerate(GROUPS):
             p = mus[g]
-            rec += [gi, s, p["f_max"], math.radians(p["pennation_deg"]), p["l_opt"], p["l_slack"],
-                    p.get("path_offset_m", 0.0), math.radians(p.get("hip_wrap_deg", 1e9))]
+            values = {"group": gi, "side": s, "f_max": p["f_max"], "pennation": math.radians(p["pennation_deg"]),
+                      "l_opt": p["l_opt"], "l_slack": p["l_slack"], "path_offset": p.get("path_offset_m", 0.0),
+                      "hip_wrap": math.radians(p.get("hip_wrap_deg", 1e9))}
+            rec += _in_order(native.layout().muscle_record, values, f"muscle {g}")
     return rec
 
 
 def _path_records() -> list[float]:
-    """Per group: number of terms, then per term the 7 leg-DOF exponents and the coefficient."""
+    """Per group: number of terms, then per term the exponents of the LEG_DOFS and the coefficient."""
     paths = _data()["paths"]
     rec: list[float] = [len(GROUPS)]
     for g in GROUPS:
@@ -219,9 +228,10 @@ def mjcf(timestep: float = timestep_default) -> str:
     torso_origin = np.asarray(bd["torso"]["origin_in_pelvis"], float)
     hat = _segment_inertial([(bd["pelvis"], np.zeros(3)), (bd["torso"], torso_origin)])
     hat_mj = (hat[0], _OS_TO_MJ @ hat[1], _OS_TO_MJ @ hat[2] @ _OS_TO_MJ.T)
-    contact = _data()["contact"]
+    names = native.layout().contact_parameters
+    contact = _in_order(names, _data()["contact"], "contact.toml")
     sites = " ".join(f"contact_{s}_{n}" for s in SIDES for n in body["contact_points"])
-    config = "".join(f'<config key="{k}" value="{v!r}"/>' for k, v in contact.items())
+    config = "".join(f'<config key="{k}" value="{v!r}"/>' for k, v in zip(names, contact))
     config += f'<config key="contact_sites" value="{sites}"/>'
     actuators = "".join(
         f'<plugin name="{n}" instance="body" joint="knee_angle_r" gear="0" actdim="2" dyntype="user"/>'
@@ -291,20 +301,41 @@ def body_weight_n(model: mujoco.MjModel) -> float:
 
 @dataclass(frozen=True)
 class BodyOutputs:
-    """The plugin's sensor "body_outputs" read from sensordata of any leading shape (views into it):
-    its layout is the plugin's (jumpsim_plugin.c, js_compute); per foot, left first."""
-    grf: np.ndarray            # (..., 2, 3) ground reaction force, N
-    cop: np.ndarray            # (..., 2, 3) centre of pressure, m
-    muscle_force: np.ndarray   # (..., nu) tendon forces, N
-    muscle_moment: np.ndarray  # (..., nv) the muscles' generalized force on each DOF
+    """The plugin's sensor "body_outputs" read from sensordata of any leading shape (views into it),
+    in the layout the plugin publishes (native.sensor_layout). Per foot: left, right; per contact body:
+    foot_l, toes_l, foot_r, toes_r (the order of the contact sites; "foot" is the calcaneus segment).
+    A centre of pressure is the point of the ground plane about which the contact forces' moment is
+    vertical; that moment is the free moment; both are 0 on an unloaded foot or body."""
+    grf: np.ndarray                  # (..., 2, 3) ground reaction force per foot, N, world
+    cop: np.ndarray                  # (..., 2, 3) its centre of pressure, m
+    contact_force: np.ndarray        # (..., 4, 3) ground reaction force per contact body, N
+    contact_cop: np.ndarray          # (..., 4, 3) its centre of pressure, m
+    contact_free_moment: np.ndarray  # (..., 4) its free moment (vertical, about its COP), N m
+    muscle_force: np.ndarray         # (..., nu) tendon forces, N
+    muscle_moment: np.ndarray        # (..., nv) the muscles' generalized force on each DOF
+    joint_moment: np.ndarray         # (..., nv) net joint moment: all applied but gravity, inertia, ground,
+    #                                  with the damping at the state's velocity (Trajectory: over the step)
 
 
 def body_outputs(model: mujoco.MjModel, sensordata: np.ndarray) -> BodyOutputs:
     """The plugin's outputs in `sensordata` (one MjData's, or a rollout's (..., nsensordata))."""
-    out = model.sensor("body_outputs").adr[0]
-    s = np.asarray(sensordata)[..., out:out + 12 + model.nu + model.nv]
-    feet = s[..., :12].reshape(*s.shape[:-1], 2, 6)  # per foot: force, then centre of pressure
-    return BodyOutputs(feet[..., :3], feet[..., 3:], s[..., 12:12 + model.nu], s[..., 12 + model.nu:])
+    layout = native.sensor_layout(model)
+    sensor = model.sensor("body_outputs")
+    if sensor.dim[0] != layout.size:
+        raise ModelError(f"the sensor body_outputs has {sensor.dim[0]} numbers, its layout {layout.size}")
+    s = np.asarray(sensordata)
+    lead = s.shape[:-1]
+
+    def part(name):
+        offset, rows, cols = layout.parts[name]
+        values = s[..., sensor.adr[0] + offset:sensor.adr[0] + offset + rows * cols]
+        return values.reshape(*lead, rows, cols) if cols > 1 else values
+    return BodyOutputs(**{f.name: part(f.name) for f in fields(BodyOutputs)})
+
+
+def contact_bodies(model: mujoco.MjModel) -> list[str]:
+    """The bodies of the per-contact-body outputs, in their order (foot_l, toes_l, foot_r, toes_r)."""
+    return [model.body(b).name for b in native.sensor_layout(model).contact_bodies]
 
 
 def describe() -> dict:

@@ -3,14 +3,20 @@
 `load()` registers the `jumpsim.body` plugin with MuJoCo (once per process) and returns the
 ctypes handle of the same library, whose `jumpsim_*` functions are the C equations used by the
 simulator (for the equilibrium solver and for tests that pin each formula).
+
+The C code also publishes the layouts of what passes between it and Python: `layout()` (the muscle,
+path and contact records the builder writes) and `sensor_layout(model)` (the parts of the plugin's
+sensor "body_outputs"). Python reads them here rather than restating them.
 """
 from __future__ import annotations
 
 import ctypes
 import functools
+from dataclasses import dataclass
 from pathlib import Path
 
 import mujoco
+import numpy as np
 
 PLUGIN_NAME = "jumpsim.body"
 _LIB_NAME = "libjumpsim_plugin.so"
@@ -58,9 +64,77 @@ def load() -> ctypes.CDLL:
     lib.jumpsim_muscle_geometry.restype = ctypes.c_int
     lib.jumpsim_equilibrium_fiber_lengths.argtypes = [ctypes.c_void_p] * 3 + [ctypes.c_int, ctypes.c_void_p]
     lib.jumpsim_equilibrium_fiber_lengths.restype = None
+    for name in _NAME_LISTS.values():
+        getattr(lib, name).argtypes = [ctypes.c_int]
+        getattr(lib, name).restype = ctypes.c_char_p
+    lib.jumpsim_layout_output.argtypes = [ctypes.c_int, ctypes.c_void_p, ctypes.c_void_p]
+    lib.jumpsim_layout_output.restype = ctypes.c_char_p
+    lib.jumpsim_layout_counts.argtypes = [ctypes.c_void_p] * 3
+    lib.jumpsim_layout_counts.restype = ctypes.c_int
     return lib
 
 
 def doubles(values) -> ctypes.Array:
     """A C array of doubles (for the struct-like parameter records of the C functions)."""
     return (ctypes.c_double * len(values))(*values)
+
+
+_NAME_LISTS = {"leg_dofs": "jumpsim_layout_leg_dof", "muscle_record": "jumpsim_layout_muscle_field",
+               "muscle_parameters": "jumpsim_layout_muscle_parameter",
+               "contact_parameters": "jumpsim_layout_contact_parameter",
+               "sensor_row_kinds": "jumpsim_layout_row_kind"}
+
+
+@dataclass(frozen=True)
+class Layout:
+    """The records the plugin reads, as its C code names their numbers (in order)."""
+    leg_dofs: tuple[str, ...]            # leg DOFs (joint names without side): a path term's exponents
+    muscle_record: tuple[str, ...]       # one muscle's numbers in the custom numeric jumpsim_muscles
+    muscle_parameters: tuple[str, ...]   # the parameter record of jumpsim_tendon_force and the like
+    contact_parameters: tuple[str, ...]  # the contact attributes; jumpsim_contact_normal's record
+    sensor_row_kinds: tuple[str, ...]    # what the rows of the sensor's parts count ("side", ...)
+
+
+def _names(fn) -> tuple[str, ...]:
+    out = []
+    while (name := fn(len(out))) is not None:
+        out.append(name.decode())
+    return tuple(out)
+
+
+@functools.cache
+def layout() -> Layout:
+    lib = load()
+    return Layout(**{field: _names(getattr(lib, fn)) for field, fn in _NAME_LISTS.items()})
+
+
+def record(names: tuple[str, ...], values: dict) -> list:
+    """values (by name) in the order of a record's names; a KeyError names a missing one."""
+    return [values[n] for n in names]
+
+
+@dataclass(frozen=True)
+class SensorLayout:
+    """Where each part of the sensor "body_outputs" sits in it: name -> (offset, rows, cols), in order."""
+    parts: dict[str, tuple[int, int, int]]
+    rows: dict[str, int]             # row counts by kind ("side": 2, "contact_body": ..., "muscle", "dof")
+    contact_bodies: tuple[int, ...]  # body ids of the contact-body rows, in order
+
+    @property
+    def size(self) -> int:
+        return sum(rows * cols for _, rows, cols in self.parts.values())
+
+
+def sensor_layout(model: mujoco.MjModel) -> SensorLayout:
+    """The layout of the plugin's sensor in `model`, as the plugin computes it."""
+    lib = load()
+    kinds = layout().sensor_row_kinds
+    count = np.zeros(len(kinds), np.intc)
+    body = np.zeros(model.nbody, np.intc)
+    if lib.jumpsim_layout_counts(ctypes.c_void_p(model._address), count.ctypes.data, body.ctypes.data) < 0:
+        raise RuntimeError(f"the model has no usable {PLUGIN_NAME} plugin instance")
+    parts, where = {}, np.zeros(3, np.intc)
+    while (name := lib.jumpsim_layout_output(len(parts), count.ctypes.data, where.ctypes.data)) is not None:
+        parts[name.decode()] = tuple(int(x) for x in where)
+    rows = dict(zip(kinds, (int(c) for c in count)))
+    return SensorLayout(parts, rows, tuple(int(b) for b in body[:rows["contact_body"]]))

@@ -178,4 +178,29 @@ static inline int js_contact_friction(const js_contact* c, const double stretch[
   return 1;
 }
 
+/* ---- the ground reaction as a force plate in the ground plane z = 0 reports it ------------------ */
+
+/* A set of point forces: their sum and its moment about the world origin. */
+typedef struct {
+  double f[3], m[3];
+} js_load;
+
+static inline void js_load_add(js_load* l, const double p[3], const double f[3]) {
+  for (int k = 0; k < 3; k++) l->f[k] += f[k];
+  l->m[0] += p[1] * f[2] - p[2] * f[1];
+  l->m[1] += p[2] * f[0] - p[0] * f[2];
+  l->m[2] += p[0] * f[1] - p[1] * f[0];
+}
+
+/* Centre of pressure: the point of the ground plane about which the load's moment is vertical,
+ * x = -M_y / F_z, y = M_x / F_z; returns that vertical (free) moment, M_z - (x F_y - y F_x). The force
+ * at the centre of pressure plus the free moment is the load exactly. Both 0 when F_z <= fz_min. */
+static inline double js_load_cop(const js_load* l, double fz_min, double cop[3]) {
+  cop[0] = cop[1] = cop[2] = 0.0;
+  if (l->f[2] <= fz_min) return 0.0;
+  cop[0] = -l->m[1] / l->f[2];
+  cop[1] = l->m[0] / l->f[2];
+  return l->m[2] - (cop[0] * l->f[1] - cop[1] * l->f[0]);
+}
+
 #endif

@@ -8,14 +8,17 @@
  *   actuator - act_dot of the 26 muscles (2 states each: activation q and CE length L_CE), and
  *              actuator_force = the muscle's tendon force (reported; the muscle's actuator has a
  *              zero-gear transmission, its moments are applied in the passive stage).
- *   sensor   - per foot ground reaction force and centre of pressure, the 26 muscle forces, then the
- *              muscles' generalized force on every DOF (nv; the sum of their joint moments).
+ *   sensor   - "body_outputs" (JS_OUTPUTS): the ground reaction per foot and per contact body, the
+ *              muscle forces and moments, and the net joint moments, which include the joint-limit
+ *              forces: so the sensor is computed in the acceleration stage, after the constraint solve.
  * Plugin state: the tangential stretch (x, y) of each contact point's friction spring.
  * Scratch per mjData (plugin_data) holds only values recomputed in every forward pass.
  * The model data come from the builder: custom numerics "jumpsim_muscles", "jumpsim_paths", sites
- * named "contact_<side>_*", joints named as in gait2392 ("hip_flexion_r", ...).
+ * named "contact_<side>_*", joints named as in gait2392 ("hip_flexion_r", ...). The layouts of these
+ * records and of the sensor are published to Python by the jumpsim_layout_* functions at the end.
  */
 #include <math.h>
+#include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -24,55 +27,122 @@
 
 #include "jumpsim_physics.h"
 
-#define JS_NLEG 7   /* hip flexion, adduction, rotation, knee, ankle, subtalar, mtp */
-#define JS_MAXPOW 9 /* highest monomial exponent + 1 */
-#define JS_MUSCLE_RECORD 8
+#define JS_NLEG 7          /* hip flexion, adduction, rotation, knee, ankle, subtalar, mtp */
+#define JS_NSIDE 2         /* side 0 = left, 1 = right */
+#define JS_MAXPOW 9        /* highest monomial exponent + 1 */
+#define JS_MAXCONTACT 64   /* contact points (fixed, so that the sensor's size is known at compile time) */
+#define JS_LOADED_FZ 1e-9  /* N: a foot or body with less vertical force has no centre of pressure */
 
 static const char* JS_LEG_JOINTS[JS_NLEG] = {"hip_flexion", "hip_adduction", "hip_rotation", "knee_angle",
                                              "ankle_angle", "subtalar_angle", "mtp_angle"};
-static const char JS_SIDE_SUFFIX[2] = {'l', 'r'}; /* side 0 = left, 1 = right */
+static const char JS_SIDE_SUFFIX[JS_NSIDE] = {'l', 'r'};
 
-/* contact parameters (the order of js_contact), then the names of the contact sites */
-static const char* JS_ATTRIBUTES[] = {"d0", "d1", "d2", "cz", "kp", "kv", "mu_static", "mu_kinetic",
-                                      "v_transition", "contact_sites"};
-#define JS_NATTR (sizeof(JS_ATTRIBUTES) / sizeof(JS_ATTRIBUTES[0]))
-#define JS_NCONTACT_PARAMS (JS_NATTR - 1)
+/* ---- layouts shared with Python ------------------------------------------------------------------ */
+
+/* One muscle's record in the custom numeric jumpsim_muscles; f_max..l_slack is js_make_muscle's
+ * parameter record (also that of the ctypes functions taking `p`). */
+enum { JS_MR_GROUP, JS_MR_SIDE, JS_MR_F_MAX, JS_MR_PENNATION, JS_MR_L_OPT, JS_MR_L_SLACK, JS_MR_OFFSET, JS_MR_WRAP,
+       JS_MUSCLE_RECORD };
+static const char* JS_MUSCLE_FIELDS[JS_MUSCLE_RECORD] = {
+    [JS_MR_GROUP] = "group",     [JS_MR_SIDE] = "side",       [JS_MR_F_MAX] = "f_max",
+    [JS_MR_PENNATION] = "pennation", [JS_MR_L_OPT] = "l_opt", [JS_MR_L_SLACK] = "l_slack",
+    [JS_MR_OFFSET] = "path_offset", [JS_MR_WRAP] = "hip_wrap"};
+#define JS_MUSCLE_PARAMS 4
+_Static_assert(JS_MR_L_SLACK - JS_MR_F_MAX + 1 == JS_MUSCLE_PARAMS, "js_make_muscle reads f_max..l_slack");
+
+/* The contact parameters: plugin attributes by name, and the record of jumpsim_contact_normal. */
+static const struct {
+  const char* name;
+  size_t offset;
+} JS_CONTACT_PARAMS[] = {
+    {"d0", offsetof(js_contact, d0)}, {"d1", offsetof(js_contact, d1)}, {"d2", offsetof(js_contact, d2)},
+    {"cz", offsetof(js_contact, cz)}, {"kp", offsetof(js_contact, kp)}, {"kv", offsetof(js_contact, kv)},
+    {"mu_static", offsetof(js_contact, mu_static)}, {"mu_kinetic", offsetof(js_contact, mu_kinetic)},
+    {"v_transition", offsetof(js_contact, v_transition)}};
+#define JS_NCONTACT_PARAMS ((int)(sizeof(JS_CONTACT_PARAMS) / sizeof(JS_CONTACT_PARAMS[0])))
+_Static_assert(sizeof(js_contact) == sizeof(JS_CONTACT_PARAMS) / sizeof(JS_CONTACT_PARAMS[0]) * sizeof(double),
+               "every field of js_contact is a named parameter");
+static const char* JS_ATTRIBUTES[JS_NCONTACT_PARAMS + 1]; /* the parameters' names, then "contact_sites" */
+
+static void js_contact_set(js_contact* c, int k, double value) {
+  memcpy((char*)c + JS_CONTACT_PARAMS[k].offset, &value, sizeof(double));
+}
+
+/* The sensor "body_outputs": these parts in this order, each `rows x cols` numbers (row-major), the
+ * rows counted per side (left, right), per contact body (in the order of their first contact site),
+ * per muscle (actuator order) or per DOF. */
+enum { JS_PER_SIDE, JS_PER_CONTACT_BODY, JS_PER_MUSCLE, JS_PER_DOF, JS_NCOUNT };
+static const char* JS_ROW_KINDS[JS_NCOUNT] = {[JS_PER_SIDE] = "side", [JS_PER_CONTACT_BODY] = "contact_body",
+                                              [JS_PER_MUSCLE] = "muscle", [JS_PER_DOF] = "dof"};
+enum { JS_OUT_GRF, JS_OUT_COP, JS_OUT_CONTACT_FORCE, JS_OUT_CONTACT_COP, JS_OUT_CONTACT_FREE_MOMENT,
+       JS_OUT_MUSCLE_FORCE, JS_OUT_MUSCLE_MOMENT, JS_OUT_JOINT_MOMENT, JS_NOUT };
+static const struct {
+  const char* name;
+  int per, cols;
+} JS_OUTPUTS[JS_NOUT] = {
+    [JS_OUT_GRF] = {"grf", JS_PER_SIDE, 3},                 /* N, world */
+    [JS_OUT_COP] = {"cop", JS_PER_SIDE, 3},                 /* m, on the ground plane */
+    [JS_OUT_CONTACT_FORCE] = {"contact_force", JS_PER_CONTACT_BODY, 3},
+    [JS_OUT_CONTACT_COP] = {"contact_cop", JS_PER_CONTACT_BODY, 3},
+    [JS_OUT_CONTACT_FREE_MOMENT] = {"contact_free_moment", JS_PER_CONTACT_BODY, 1}, /* N m, vertical */
+    [JS_OUT_MUSCLE_FORCE] = {"muscle_force", JS_PER_MUSCLE, 1},   /* tendon force, N */
+    [JS_OUT_MUSCLE_MOMENT] = {"muscle_moment", JS_PER_DOF, 1},    /* the muscles' generalized force */
+    [JS_OUT_JOINT_MOMENT] = {"joint_moment", JS_PER_DOF, 1}};     /* all but gravity, inertia, ground */
+
+/* Offset of part k of the sensor (k = JS_NOUT: the sensor's size) for these counts per row kind. */
+static int js_output_offset(int k, const int count[JS_NCOUNT]) {
+  int adr = 0;
+  for (int j = 0; j < k; j++) adr += count[JS_OUTPUTS[j].per] * JS_OUTPUTS[j].cols;
+  return adr;
+}
 
 typedef struct {
-  /* model-derived constants */
+  /* muscles (jumpsim_muscles) */
   int nmus;
   js_muscle* mus;
   int* group;
   int* side;
   double* offset;
   double* wrap;  /* hip flexion (rad) beyond which the path wraps: constant hip moment arm */
-  int* act_id;  /* actuator id of muscle i */
-  int* act_adr; /* address of (q, L_CE) in act */
-  int leg_qadr[2][JS_NLEG];
-  int leg_dadr[2][JS_NLEG];
+  int* act_id;   /* actuator id of muscle i */
+  int* act_adr;  /* address of (q, L_CE) in act */
+  /* muscle paths (jumpsim_paths) and the leg joints they depend on */
   int ngroup;
   int* term_start;     /* ngroup + 1 */
   unsigned char* nvar; /* per term: number of angles with a nonzero exponent */
   unsigned char* var;  /* per term: those angles (JS_NLEG slots) */
   unsigned char* expo; /* per term: their exponents (JS_NLEG slots) */
   double* coef;
+  int leg_qadr[JS_NSIDE][JS_NLEG];
+  int leg_dadr[JS_NSIDE][JS_NLEG];
+  /* contact points, and the bodies they belong to */
   js_contact contact;
-  int ncon;
-  int* con_site;
-  int* con_body;
-  int* con_side;
+  int ncon, ncbody;
+  int con_site[JS_MAXCONTACT];
+  int con_side[JS_MAXCONTACT];
+  int con_slot[JS_MAXCONTACT]; /* the point's body among the contact bodies */
+  int cbody[JS_MAXCONTACT];    /* body id of each contact body */
+  /* sensor */
   int sensor_adr;
+  int out_adr[JS_NOUT];
   /* scratch, recomputed in every passive stage */
   double* l_mtu;
   double* dl_dq; /* nmus x JS_NLEG */
   double* force;
-  double* qfrc_muscle; /* nv: the muscles' part of qfrc_passive, for the sensor */
-  double* con_fz;
-  double* con_v; /* ncon x 2, tangential velocity */
-  double* con_wrench; /* ncon x 6, force and moment about the body COM */
-  int* con_first;     /* 1 for the first contact point of each body, else -1 */
-  double grf[2][6];
+  double* qfrc_muscle; /* nv: the muscles' part of qfrc_passive */
+  double* qfrc_joint;  /* nv: the passive joint moments' part */
+  double con_fz[JS_MAXCONTACT];
+  double con_v[2 * JS_MAXCONTACT]; /* tangential velocity */
+  js_load foot[JS_NSIDE];
+  js_load body[JS_MAXCONTACT];
 } js_body;
+
+/* calloc that warns (naming what) instead of returning NULL silently; n = 0 is one element. */
+static void* js_calloc(size_t n, size_t size, const char* what) {
+  void* p = calloc(n ? n : 1, size);
+  if (!p) mju_warning("jumpsim.body: out of memory for %s (%zu x %zu bytes)", what, n, size);
+  return p;
+}
 
 static int js_numeric(const mjModel* m, const char* name, const double** data) {
   int id = mj_name2id(m, mjOBJ_NUMERIC, name);
@@ -84,10 +154,12 @@ static int js_numeric(const mjModel* m, const char* name, const double** data) {
 static void js_free(js_body* b) {
   if (!b) return;
   free(b->mus); free(b->group); free(b->side); free(b->offset); free(b->wrap); free(b->act_id); free(b->act_adr);
-  free(b->term_start); free(b->nvar); free(b->var); free(b->expo); free(b->coef); free(b->con_site); free(b->con_body);
-  free(b->con_side); free(b->l_mtu); free(b->dl_dq); free(b->force); free(b->qfrc_muscle); free(b->con_fz); free(b->con_v); free(b->con_wrench); free(b->con_first);
+  free(b->term_start); free(b->nvar); free(b->var); free(b->expo); free(b->coef);
+  free(b->l_mtu); free(b->dl_dq); free(b->force); free(b->qfrc_muscle); free(b->qfrc_joint);
   free(b);
 }
+
+/* ---- reading the model: each reader warns and returns 0 on bad data, js_create frees ------------ */
 
 /* Number of names in the space-separated contact_sites attribute (known at compile time). */
 static int js_count_contacts(const mjModel* m, int instance) {
@@ -106,133 +178,17 @@ static int js_nmuscles(const mjModel* m, int instance) {
   return n;
 }
 
-/* Reads the model data into a new js_body, or reports what is missing and returns NULL. */
-static js_body* js_create(const mjModel* m, int instance) {
-  js_body* b = calloc(1, sizeof(js_body));
-  const double* md;
-  const double* pd;
-  int msize = js_numeric(m, "jumpsim_muscles", &md);
-  int psize = js_numeric(m, "jumpsim_paths", &pd);
-  if (msize < 0 || msize % JS_MUSCLE_RECORD || psize < 1) {
-    mju_warning("jumpsim.body: custom numerics jumpsim_muscles / jumpsim_paths missing or malformed");
-    js_free(b);
-    return NULL;
+/* The contact sites of contact_sites (site ids and sides) and their bodies: slot[c] numbers the
+ * bodies in the order of their first site, body[slot] is the body id. Returns the number of contact
+ * bodies, or -1 (with a warning). All arrays have JS_MAXCONTACT entries. */
+static int js_contact_sites(const mjModel* m, int instance, int* site, int* side, int* slot, int* body) {
+  int ncon = js_count_contacts(m, instance), nbody = 0;
+  if (ncon > JS_MAXCONTACT) {
+    mju_warning("jumpsim.body: %d contact sites, at most %d allowed", ncon, JS_MAXCONTACT);
+    return -1;
   }
-  /* paths: [ngroup, per group: nterm, nterm x (7 exponents, coefficient)] */
-  b->ngroup = (int)pd[0];
-  b->term_start = calloc(b->ngroup + 1, sizeof(int));
-  int pos = 1, nterm = 0;
-  for (int g = 0; g < b->ngroup; g++) {
-    b->term_start[g] = nterm;
-    int n = (int)pd[pos];
-    nterm += n;
-    pos += 1 + n * (JS_NLEG + 1);
-  }
-  b->term_start[b->ngroup] = nterm;
-  if (pos != psize) {
-    mju_warning("jumpsim.body: jumpsim_paths has %d numbers, its header says %d", psize, pos);
-    js_free(b);
-    return NULL;
-  }
-  b->nvar = calloc(nterm, 1);
-  b->var = calloc(nterm * JS_NLEG, 1);
-  b->expo = calloc(nterm * JS_NLEG, 1);
-  b->coef = calloc(nterm, sizeof(double));
-  pos = 1;
-  for (int g = 0, t = 0; g < b->ngroup; g++) {
-    int n = (int)pd[pos++];
-    for (int k = 0; k < n; k++, t++) {
-      for (int j = 0; j < JS_NLEG; j++) {
-        int e = (int)pd[pos++];
-        if (e < 0 || e >= JS_MAXPOW) {
-          mju_warning("jumpsim.body: path exponent %d out of range", e);
-          js_free(b);
-          return NULL;
-        }
-        if (e) {
-          b->var[t * JS_NLEG + b->nvar[t]] = (unsigned char)j;
-          b->expo[t * JS_NLEG + b->nvar[t]] = (unsigned char)e;
-          b->nvar[t]++;
-        }
-      }
-      b->coef[t] = pd[pos++];
-    }
-  }
-
-  /* muscles: [group, side, F_max, pennation, L_opt, L_slack, offset, wrap] each; actuators in order */
-  b->nmus = msize / JS_MUSCLE_RECORD;
-  b->mus = calloc(b->nmus, sizeof(js_muscle));
-  b->group = calloc(b->nmus, sizeof(int));
-  b->side = calloc(b->nmus, sizeof(int));
-  b->offset = calloc(b->nmus, sizeof(double));
-  b->wrap = calloc(b->nmus, sizeof(double));
-  b->act_id = calloc(b->nmus, sizeof(int));
-  b->act_adr = calloc(b->nmus, sizeof(int));
-  int imus = 0;
-  for (int a = 0; a < m->nu; a++) {
-    if (m->actuator_plugin[a] != instance) continue;
-    if (imus == b->nmus || m->actuator_actnum[a] != 2) {
-      mju_warning("jumpsim.body: actuators of the plugin must be %d muscles with actdim 2", b->nmus);
-      js_free(b);
-      return NULL;
-    }
-    b->act_id[imus] = a;
-    b->act_adr[imus] = m->actuator_actadr[a];
-    imus++;
-  }
-  if (imus != b->nmus) {
-    mju_warning("jumpsim.body: %d muscle records but %d plugin actuators", b->nmus, imus);
-    js_free(b);
-    return NULL;
-  }
-  for (int i = 0; i < b->nmus; i++) {
-    const double* r = md + JS_MUSCLE_RECORD * i;
-    b->group[i] = (int)r[0];
-    b->side[i] = (int)r[1];
-    b->mus[i] = js_make_muscle(r + 2);
-    b->offset[i] = r[6];
-    b->wrap[i] = r[7];
-    if (b->group[i] < 0 || b->group[i] >= b->ngroup || (b->side[i] != 0 && b->side[i] != 1)) {
-      mju_warning("jumpsim.body: muscle %d has a bad group or side", i);
-      js_free(b);
-      return NULL;
-    }
-  }
-
-  /* leg joints by gait2392 name */
-  for (int s = 0; s < 2; s++) {
-    for (int j = 0; j < JS_NLEG; j++) {
-      char name[64];
-      snprintf(name, sizeof(name), "%s_%c", JS_LEG_JOINTS[j], JS_SIDE_SUFFIX[s]);
-      int id = mj_name2id(m, mjOBJ_JOINT, name);
-      if (id < 0) {
-        mju_warning("jumpsim.body: joint %s not found", name);
-        js_free(b);
-        return NULL;
-      }
-      b->leg_qadr[s][j] = m->jnt_qposadr[id];
-      b->leg_dadr[s][j] = m->jnt_dofadr[id];
-    }
-  }
-
-  /* contact points and parameters */
-  double* cp = (double*)&b->contact;
-  for (int k = 0; k < (int)JS_NCONTACT_PARAMS; k++) {
-    const char* v = mj_getPluginConfig(m, instance, JS_ATTRIBUTES[k]);
-    char* end = NULL;
-    cp[k] = v ? strtod(v, &end) : 0.0;
-    if (!v || end == v) {
-      mju_warning("jumpsim.body: contact attribute %s missing or not a number", JS_ATTRIBUTES[k]);
-      js_free(b);
-      return NULL;
-    }
-  }
-  b->ncon = js_count_contacts(m, instance);
-  b->con_site = calloc(b->ncon, sizeof(int));
-  b->con_body = calloc(b->ncon, sizeof(int));
-  b->con_side = calloc(b->ncon, sizeof(int));
   const char* names = mj_getPluginConfig(m, instance, "contact_sites");
-  for (int c = 0; c < b->ncon; c++) {
+  for (int c = 0; c < ncon; c++) {
     char name[128];
     int len = 0;
     while (*names == ' ') names++;
@@ -243,33 +199,177 @@ static js_body* js_create(const mjModel* m, int instance) {
     int id = mj_name2id(m, mjOBJ_SITE, name);
     if (id < 0 || strncmp(name, "contact_", 8) || (name[8] != 'l' && name[8] != 'r')) {
       mju_warning("jumpsim.body: contact site '%s' not found or not named contact_<l|r>_*", name);
-      js_free(b);
-      return NULL;
+      return -1;
     }
-    b->con_site[c] = id;
-    b->con_body[c] = m->site_bodyid[id];
-    b->con_side[c] = name[8] == 'r' ? 1 : 0;
+    site[c] = id;
+    side[c] = name[8] == 'r' ? 1 : 0;
+    for (slot[c] = 0; slot[c] < nbody && body[slot[c]] != m->site_bodyid[id];) slot[c]++;
+    if (slot[c] == nbody) body[nbody++] = m->site_bodyid[id];
   }
+  return nbody;
+}
+
+/* The contact parameters, each by its name, and the contact sites. */
+static int js_read_contact(js_body* b, const mjModel* m, int instance) {
+  for (int k = 0; k < JS_NCONTACT_PARAMS; k++) {
+    const char* v = mj_getPluginConfig(m, instance, JS_CONTACT_PARAMS[k].name);
+    char* end = NULL;
+    double value = v ? strtod(v, &end) : 0.0;
+    if (!v || end == v) {
+      mju_warning("jumpsim.body: contact attribute %s missing or not a number", JS_CONTACT_PARAMS[k].name);
+      return 0;
+    }
+    js_contact_set(&b->contact, k, value);
+  }
+  b->ncon = js_count_contacts(m, instance);
+  b->ncbody = js_contact_sites(m, instance, b->con_site, b->con_side, b->con_slot, b->cbody);
+  return b->ncbody >= 0;
+}
+
+/* paths: [ngroup, per group: nterm, nterm x (JS_NLEG exponents, coefficient)]; returns nterm or -1 */
+static int js_count_terms(js_body* b, const double* pd, int psize) {
+  b->ngroup = (int)pd[0];
+  if (b->ngroup < 0 || !(b->term_start = js_calloc(b->ngroup + 1, sizeof(int), "path groups"))) return -1;
+  int pos = 1, nterm = 0;
+  for (int g = 0; g < b->ngroup && pos < psize; g++) {
+    b->term_start[g] = nterm;
+    int n = (int)pd[pos];
+    nterm += n;
+    pos += 1 + n * (JS_NLEG + 1);
+  }
+  b->term_start[b->ngroup] = nterm;
+  if (pos != psize) {
+    mju_warning("jumpsim.body: jumpsim_paths has %d numbers, its header says %d", psize, pos);
+    return -1;
+  }
+  return nterm;
+}
+
+/* Each path term as the angles with a nonzero exponent, their exponents and the coefficient. */
+static int js_read_paths(js_body* b, const mjModel* m) {
+  const double* pd;
+  int psize = js_numeric(m, "jumpsim_paths", &pd);
+  if (psize < 1) {
+    mju_warning("jumpsim.body: custom numeric jumpsim_paths missing or empty");
+    return 0;
+  }
+  int nterm = js_count_terms(b, pd, psize);
+  if (nterm < 0 || !(b->nvar = js_calloc(nterm, 1, "path terms")) ||
+      !(b->var = js_calloc(nterm * JS_NLEG, 1, "path terms")) ||
+      !(b->expo = js_calloc(nterm * JS_NLEG, 1, "path terms")) ||
+      !(b->coef = js_calloc(nterm, sizeof(double), "path terms")))
+    return 0;
+  for (int g = 0, t = 0, pos = 1; g < b->ngroup; g++) {
+    int n = (int)pd[pos++];
+    for (int k = 0; k < n; k++, t++, pos += JS_NLEG + 1) {
+      for (int j = 0; j < JS_NLEG; j++) {
+        int e = (int)pd[pos + j];
+        if (e < 0 || e >= JS_MAXPOW) {
+          mju_warning("jumpsim.body: path exponent %d out of range", e);
+          return 0;
+        }
+        if (e) {
+          b->var[t * JS_NLEG + b->nvar[t]] = (unsigned char)j;
+          b->expo[t * JS_NLEG + b->nvar[t]++] = (unsigned char)e;
+        }
+      }
+      b->coef[t] = pd[pos + JS_NLEG];
+    }
+  }
+  return 1;
+}
+
+/* The plugin's actuators, in order: one per muscle record, each with the 2 states (q, L_CE). */
+static int js_find_actuators(js_body* b, const mjModel* m, int instance) {
+  int imus = 0;
+  for (int a = 0; a < m->nu; a++) {
+    if (m->actuator_plugin[a] != instance) continue;
+    if (imus == b->nmus || m->actuator_actnum[a] != 2) {
+      mju_warning("jumpsim.body: actuators of the plugin must be %d muscles with actdim 2", b->nmus);
+      return 0;
+    }
+    b->act_id[imus] = a;
+    b->act_adr[imus] = m->actuator_actadr[a];
+    imus++;
+  }
+  if (imus != b->nmus) {
+    mju_warning("jumpsim.body: %d muscle records but %d plugin actuators", b->nmus, imus);
+    return 0;
+  }
+  return 1;
+}
+
+/* The muscle records (JS_MUSCLE_FIELDS) and the actuators they drive. */
+static int js_read_muscles(js_body* b, const mjModel* m, int instance) {
+  const double* md;
+  int msize = js_numeric(m, "jumpsim_muscles", &md);
+  if (msize < 0 || msize % JS_MUSCLE_RECORD) {
+    mju_warning("jumpsim.body: custom numeric jumpsim_muscles missing or not of %d-number records", JS_MUSCLE_RECORD);
+    return 0;
+  }
+  int n = b->nmus = msize / JS_MUSCLE_RECORD;
+  if (!(b->mus = js_calloc(n, sizeof(js_muscle), "muscles")) || !(b->group = js_calloc(n, sizeof(int), "muscles")) ||
+      !(b->side = js_calloc(n, sizeof(int), "muscles")) || !(b->offset = js_calloc(n, sizeof(double), "muscles")) ||
+      !(b->wrap = js_calloc(n, sizeof(double), "muscles")) || !(b->act_id = js_calloc(n, sizeof(int), "muscles")) ||
+      !(b->act_adr = js_calloc(n, sizeof(int), "muscles")) || !js_find_actuators(b, m, instance))
+    return 0;
+  for (int i = 0; i < n; i++) {
+    const double* r = md + JS_MUSCLE_RECORD * i;
+    b->group[i] = (int)r[JS_MR_GROUP];
+    b->side[i] = (int)r[JS_MR_SIDE];
+    b->mus[i] = js_make_muscle(r + JS_MR_F_MAX);
+    b->offset[i] = r[JS_MR_OFFSET];
+    b->wrap[i] = r[JS_MR_WRAP];
+    if (b->group[i] < 0 || b->group[i] >= b->ngroup || (b->side[i] != 0 && b->side[i] != 1)) {
+      mju_warning("jumpsim.body: muscle %d has a bad group or side", i);
+      return 0;
+    }
+  }
+  return 1;
+}
+
+/* The leg joints by gait2392 name. */
+static int js_find_leg_joints(js_body* b, const mjModel* m) {
+  for (int s = 0; s < JS_NSIDE; s++) {
+    for (int j = 0; j < JS_NLEG; j++) {
+      char name[64];
+      snprintf(name, sizeof(name), "%s_%c", JS_LEG_JOINTS[j], JS_SIDE_SUFFIX[s]);
+      int id = mj_name2id(m, mjOBJ_JOINT, name);
+      if (id < 0) {
+        mju_warning("jumpsim.body: joint %s not found", name);
+        return 0;
+      }
+      b->leg_qadr[s][j] = m->jnt_qposadr[id];
+      b->leg_dadr[s][j] = m->jnt_dofadr[id];
+    }
+  }
+  return 1;
+}
+
+/* The sensor's address and the offsets of its parts; the scratch arrays. */
+static int js_prepare_outputs(js_body* b, const mjModel* m, int instance) {
   b->sensor_adr = -1;
   for (int i = 0; i < m->nsensor; i++) {
     if (m->sensor_type[i] == mjSENS_PLUGIN && m->sensor_plugin[i] == instance) b->sensor_adr = m->sensor_adr[i];
   }
+  const int count[JS_NCOUNT] = {[JS_PER_SIDE] = JS_NSIDE, [JS_PER_CONTACT_BODY] = b->ncbody,
+                                [JS_PER_MUSCLE] = b->nmus, [JS_PER_DOF] = m->nv};
+  for (int k = 0; k < JS_NOUT; k++) b->out_adr[k] = js_output_offset(k, count);
+  return (b->l_mtu = js_calloc(b->nmus, sizeof(double), "muscle lengths")) &&
+         (b->dl_dq = js_calloc(b->nmus * JS_NLEG, sizeof(double), "moment arms")) &&
+         (b->force = js_calloc(b->nmus, sizeof(double), "muscle forces")) &&
+         (b->qfrc_muscle = js_calloc(m->nv, sizeof(double), "muscle moments")) &&
+         (b->qfrc_joint = js_calloc(m->nv, sizeof(double), "passive joint moments"));
+}
 
-  b->l_mtu = calloc(b->nmus, sizeof(double));
-  b->dl_dq = calloc(b->nmus * JS_NLEG, sizeof(double));
-  b->force = calloc(b->nmus, sizeof(double));
-  b->qfrc_muscle = calloc(m->nv, sizeof(double));
-  b->con_fz = calloc(b->ncon, sizeof(double));
-  b->con_v = calloc(2 * b->ncon, sizeof(double));
-  b->con_wrench = calloc(6 * b->ncon, sizeof(double));
-  b->con_first = calloc(b->ncon, sizeof(int));
-  for (int c = 0; c < b->ncon; c++) {
-    b->con_first[c] = 1;
-    for (int k = 0; k < c; k++) {
-      if (b->con_body[k] == b->con_body[c]) b->con_first[c] = -1;
-    }
-  }
-  return b;
+/* Reads the model data into a new js_body, or reports what is wrong and returns NULL. */
+static js_body* js_create(const mjModel* m, int instance) {
+  js_body* b = js_calloc(1, sizeof(js_body), "the plugin's data");
+  if (b && js_read_paths(b, m) && js_read_muscles(b, m, instance) && js_find_leg_joints(b, m) &&
+      js_read_contact(b, m, instance) && js_prepare_outputs(b, m, instance))
+    return b;
+  js_free(b);
+  return NULL;
 }
 
 /* Muscle-tendon lengths and dL/dq of every muscle from its group's polynomial in the leg angles:
@@ -317,65 +417,70 @@ static void js_muscle_geometry(const js_body* b, const mjData* d) {
   }
 }
 
-static void js_passive_moments(const js_body* b, mjData* d) {
+
+/* Passive joint moments ([R&E] hip, knee, ankle flexion; [A99] the other leg DOFs), into qfrc_passive
+ * and, for the sensor, qfrc_joint. */
+static void js_passive_moments(js_body* b, mjData* d) {
   const double deg = 180.0 / mjPI;
-  for (int s = 0; s < 2; s++) {
+  for (int s = 0; s < JS_NSIDE; s++) {
     const double* q = d->qpos;
     const int* qa = b->leg_qadr[s];
-    const int* da = b->leg_dadr[s];
     double tH = q[qa[0]] * deg, tK = -q[qa[3]] * deg, tA = q[qa[4]] * deg; /* knee flexion + */
-    d->qfrc_passive[da[0]] += js_re_hip(tH, tK);
-    d->qfrc_passive[da[3]] -= js_re_knee(tH, tK, tA); /* flexing moment acts on -knee_angle */
-    d->qfrc_passive[da[4]] += js_re_ankle(tA, tK);
-    d->qfrc_passive[da[1]] += js_anderson_moment(JS_A99_HIP_ADDUCTION, q[qa[1]]);
-    d->qfrc_passive[da[2]] += js_anderson_moment(JS_A99_HIP_ROTATION, q[qa[2]]);
-    d->qfrc_passive[da[5]] += js_anderson_moment(JS_A99_SUBTALAR, q[qa[5]]);
-    d->qfrc_passive[da[6]] += js_anderson_moment(JS_A99_MTP, q[qa[6]]);
+    double moment[JS_NLEG] = {js_re_hip(tH, tK),
+                              js_anderson_moment(JS_A99_HIP_ADDUCTION, q[qa[1]]),
+                              js_anderson_moment(JS_A99_HIP_ROTATION, q[qa[2]]),
+                              -js_re_knee(tH, tK, tA), /* flexing moment acts on -knee_angle */
+                              js_re_ankle(tA, tK),
+                              js_anderson_moment(JS_A99_SUBTALAR, q[qa[5]]),
+                              js_anderson_moment(JS_A99_MTP, q[qa[6]])};
+    for (int j = 0; j < JS_NLEG; j++) {
+      d->qfrc_passive[b->leg_dadr[s][j]] += moment[j];
+      b->qfrc_joint[b->leg_dadr[s][j]] = moment[j];
+    }
   }
 }
 
+/* Force of contact point c: exponential spring and friction spring at its site (world frame); keeps
+ * its normal force and tangential velocity for js_advance. */
+static void js_point_force(const mjModel* m, mjData* d, js_body* b, int c, const double* stretch, double f[3]) {
+  const double* p = d->site_xpos + 3 * b->con_site[c];
+  double vel[6];
+  mj_objectVelocity(m, d, mjOBJ_SITE, b->con_site[c], vel, 0);
+  f[2] = js_contact_normal(&b->contact, p[2], vel[5]);
+  js_contact_friction(&b->contact, stretch + 2 * c, vel + 3, f[2], f);
+  b->con_fz[c] = f[2];
+  b->con_v[2 * c] = vel[3];
+  b->con_v[2 * c + 1] = vel[4];
+}
+
+/* The contact forces: summed per foot and per contact body (force plate view), and applied to each
+ * body as one wrench about its COM (fewer Jacobians than one per point). */
 static void js_contact_forces(const mjModel* m, mjData* d, js_body* b, const double* stretch) {
-  double cop_num[2][2] = {{0, 0}, {0, 0}};
-  memset(b->grf, 0, sizeof(b->grf));
+  double wrench[JS_MAXCONTACT][6];
+  memset(b->foot, 0, sizeof(b->foot));
+  memset(b->body, 0, sizeof(b->body));
+  memset(wrench, 0, sizeof(wrench[0]) * b->ncbody);
   for (int c = 0; c < b->ncon; c++) {
-    const double* p = d->site_xpos + 3 * b->con_site[c];
-    double vel[6];
-    mj_objectVelocity(m, d, mjOBJ_SITE, b->con_site[c], vel, 0);
     double f[3];
-    f[2] = js_contact_normal(&b->contact, p[2], vel[5]);
-    js_contact_friction(&b->contact, stretch + 2 * c, vel + 3, f[2], f);
-    b->con_fz[c] = f[2];
-    b->con_v[2 * c] = vel[3];
-    b->con_v[2 * c + 1] = vel[4];
-    int s = b->con_side[c];
-    for (int k = 0; k < 3; k++) b->grf[s][k] += f[k];
-    cop_num[s][0] += p[0] * f[2];
-    cop_num[s][1] += p[1] * f[2];
-    /* one wrench per body, about its COM: fewer Jacobians than one per point */
-    double* w = b->con_wrench + 6 * c;
-    const double* com = d->xipos + 3 * b->con_body[c];
+    js_point_force(m, d, b, c, stretch, f);
+    const double* p = d->site_xpos + 3 * b->con_site[c];
+    js_load_add(&b->foot[b->con_side[c]], p, f);
+    js_load_add(&b->body[b->con_slot[c]], p, f);
+    double* w = wrench[b->con_slot[c]];
+    const double* com = d->xipos + 3 * b->cbody[b->con_slot[c]];
     double r[3] = {p[0] - com[0], p[1] - com[1], p[2] - com[2]};
-    w[0] = f[0]; w[1] = f[1]; w[2] = f[2];
-    w[3] = r[1] * f[2] - r[2] * f[1];
-    w[4] = r[2] * f[0] - r[0] * f[2];
-    w[5] = r[0] * f[1] - r[1] * f[0];
+    w[0] += f[0];
+    w[1] += f[1];
+    w[2] += f[2];
+    w[3] += r[1] * f[2] - r[2] * f[1];
+    w[4] += r[2] * f[0] - r[0] * f[2];
+    w[5] += r[0] * f[1] - r[1] * f[0];
   }
-  for (int c = 0; c < b->ncon; c++) {
-    if (b->con_first[c] < 0) continue; /* not the first point of its body */
-    double w[6] = {0, 0, 0, 0, 0, 0};
-    for (int k = c; k < b->ncon; k++) {
-      if (b->con_body[k] != b->con_body[c]) continue;
-      for (int j = 0; j < 6; j++) w[j] += b->con_wrench[6 * k + j];
-    }
+  for (int k = 0; k < b->ncbody; k++) {
+    const double* w = wrench[k];
     if (w[0] != 0.0 || w[1] != 0.0 || w[2] != 0.0) {
-      mj_applyFT(m, d, w, w + 3, d->xipos + 3 * b->con_body[c], b->con_body[c], d->qfrc_passive);
+      mj_applyFT(m, d, w, w + 3, d->xipos + 3 * b->cbody[k], b->cbody[k], d->qfrc_passive);
     }
-  }
-  for (int s = 0; s < 2; s++) {
-    double fz = b->grf[s][2];
-    b->grf[s][3] = fz > 1e-9 ? cop_num[s][0] / fz : 0.0; /* centre of pressure on the ground plane */
-    b->grf[s][4] = fz > 1e-9 ? cop_num[s][1] / fz : 0.0;
-    b->grf[s][5] = 0.0;
   }
 }
 
@@ -439,18 +544,43 @@ static void js_advance(const mjModel* m, mjData* d, int instance) {
   }
 }
 
+/* The net joint moment on each DOF: everything the model applies at the joint but gravity, inertia
+ * and the ground: muscles, passive joint moments, MuJoCo's joint springs and dampers, the joint-limit
+ * (constraint) forces, and qfrc_actuator (zero: the muscles act in the passive stage). 0 on a free
+ * joint, which has no joint to act at. */
+static void js_joint_moments(const mjModel* m, const mjData* d, const js_body* b, double* out) {
+  for (int v = 0; v < m->nv; v++) {
+    out[v] = m->jnt_type[m->dof_jntid[v]] == mjJNT_FREE
+                 ? 0.0
+                 : b->qfrc_muscle[v] + b->qfrc_joint[v] + d->qfrc_spring[v] + d->qfrc_damper[v] +
+                       d->qfrc_constraint[v] + d->qfrc_actuator[v];
+  }
+}
+
+/* Writes the sensor body_outputs (JS_OUTPUTS), after the constraint solve. */
+static void js_sensor(const mjModel* m, mjData* d, const js_body* b) {
+  double* out = d->sensordata + b->sensor_adr;
+  for (int s = 0; s < JS_NSIDE; s++) {
+    memcpy(out + b->out_adr[JS_OUT_GRF] + 3 * s, b->foot[s].f, 3 * sizeof(double));
+    js_load_cop(&b->foot[s], JS_LOADED_FZ, out + b->out_adr[JS_OUT_COP] + 3 * s);
+  }
+  for (int k = 0; k < b->ncbody; k++) {
+    memcpy(out + b->out_adr[JS_OUT_CONTACT_FORCE] + 3 * k, b->body[k].f, 3 * sizeof(double));
+    out[b->out_adr[JS_OUT_CONTACT_FREE_MOMENT] + k] =
+        js_load_cop(&b->body[k], JS_LOADED_FZ, out + b->out_adr[JS_OUT_CONTACT_COP] + 3 * k);
+  }
+  memcpy(out + b->out_adr[JS_OUT_MUSCLE_FORCE], b->force, b->nmus * sizeof(double));
+  memcpy(out + b->out_adr[JS_OUT_MUSCLE_MOMENT], b->qfrc_muscle, m->nv * sizeof(double));
+  js_joint_moments(m, d, b, out + b->out_adr[JS_OUT_JOINT_MOMENT]);
+}
+
 static void js_compute(const mjModel* m, mjData* d, int instance, int capability_bit) {
   js_body* b = (js_body*)d->plugin_data[instance];
   if (capability_bit & mjPLUGIN_PASSIVE) js_passive(m, d, instance);
   if (capability_bit & mjPLUGIN_ACTUATOR) {
     for (int i = 0; i < b->nmus; i++) d->actuator_force[b->act_id[i]] = b->force[i];
   }
-  if ((capability_bit & mjPLUGIN_SENSOR) && b->sensor_adr >= 0) {
-    double* out = d->sensordata + b->sensor_adr;
-    memcpy(out, b->grf, sizeof(b->grf));
-    memcpy(out + 12, b->force, b->nmus * sizeof(double));
-    memcpy(out + 12 + b->nmus, b->qfrc_muscle, m->nv * sizeof(double));
-  }
+  if ((capability_bit & mjPLUGIN_SENSOR) && b->sensor_adr >= 0) js_sensor(m, d, b);
 }
 
 static int js_init(const mjModel* m, mjData* d, int instance) {
@@ -471,17 +601,31 @@ static void js_reset(const mjModel* m, mjtNum* plugin_state, void* plugin_data, 
 
 static int js_nstate(const mjModel* m, int instance) { return 2 * js_count_contacts(m, instance); }
 
+/* The row counts of the sensor's parts (JS_OUTPUTS) in model m; -1 if its contact sites are bad. */
+static int js_output_counts(const mjModel* m, int instance, int count[JS_NCOUNT]) {
+  int site[JS_MAXCONTACT], side[JS_MAXCONTACT], slot[JS_MAXCONTACT], body[JS_MAXCONTACT];
+  count[JS_PER_SIDE] = JS_NSIDE;
+  count[JS_PER_CONTACT_BODY] = js_contact_sites(m, instance, site, side, slot, body);
+  count[JS_PER_MUSCLE] = js_nmuscles(m, instance);
+  count[JS_PER_DOF] = m->nv;
+  return count[JS_PER_CONTACT_BODY] < 0 ? -1 : 0;
+}
+
 static int js_nsensordata(const mjModel* m, int instance, int sensor_id) {
-  return 12 + js_nmuscles(m, instance) + m->nv;
+  int count[JS_NCOUNT];
+  if (js_output_counts(m, instance, count) < 0) count[JS_PER_CONTACT_BODY] = 0; /* js_init will refuse */
+  return js_output_offset(JS_NOUT, count);
 }
 
 mjPLUGIN_LIB_INIT(jumpsim) {
+  for (int k = 0; k < JS_NCONTACT_PARAMS; k++) JS_ATTRIBUTES[k] = JS_CONTACT_PARAMS[k].name;
+  JS_ATTRIBUTES[JS_NCONTACT_PARAMS] = "contact_sites";
   mjpPlugin p;
   mjp_defaultPlugin(&p);
   p.name = "jumpsim.body";
   p.capabilityflags = mjPLUGIN_ACTUATOR | mjPLUGIN_PASSIVE | mjPLUGIN_SENSOR;
-  p.needstage = mjSTAGE_VEL;
-  p.nattribute = JS_NATTR;
+  p.needstage = mjSTAGE_ACC; /* the joint moments include the joint-limit forces */
+  p.nattribute = JS_NCONTACT_PARAMS + 1;
   p.attributes = JS_ATTRIBUTES;
   p.nstate = js_nstate;
   p.nsensordata = js_nsensordata;
@@ -492,6 +636,45 @@ mjPLUGIN_LIB_INIT(jumpsim) {
   p.advance = js_advance;
   p.actuator_act_dot = js_act_dot;
   mjp_registerPlugin(&p);
+}
+
+/* ---- layouts, for Python (jumpsim.native.layout): names of the k-th number, NULL past the last ---- */
+
+const char* jumpsim_layout_leg_dof(int k) { return k >= 0 && k < JS_NLEG ? JS_LEG_JOINTS[k] : NULL; }
+const char* jumpsim_layout_muscle_field(int k) {
+  return k >= 0 && k < JS_MUSCLE_RECORD ? JS_MUSCLE_FIELDS[k] : NULL;
+}
+const char* jumpsim_layout_muscle_parameter(int k) {
+  return k >= 0 && k < JS_MUSCLE_PARAMS ? JS_MUSCLE_FIELDS[JS_MR_F_MAX + k] : NULL;
+}
+const char* jumpsim_layout_contact_parameter(int k) {
+  return k >= 0 && k < JS_NCONTACT_PARAMS ? JS_CONTACT_PARAMS[k].name : NULL;
+}
+const char* jumpsim_layout_row_kind(int k) { return k >= 0 && k < JS_NCOUNT ? JS_ROW_KINDS[k] : NULL; }
+
+/* Part k of the sensor body_outputs for these row counts (one per jumpsim_layout_row_kind):
+ * its name, and its offset, rows and columns in offset_rows_cols; NULL past the last part. */
+const char* jumpsim_layout_output(int k, const int* count, int* offset_rows_cols) {
+  if (k < 0 || k >= JS_NOUT) return NULL;
+  offset_rows_cols[0] = js_output_offset(k, count);
+  offset_rows_cols[1] = count[JS_OUTPUTS[k].per];
+  offset_rows_cols[2] = JS_OUTPUTS[k].cols;
+  return JS_OUTPUTS[k].name;
+}
+
+/* The row counts of the first jumpsim.body instance's sensor in model m (one per row kind), and
+ * the body ids of its contact bodies (body: m->nbody entries). Returns 0, or -1 without the plugin. */
+int jumpsim_layout_counts(const mjModel* m, int* count, int* body) {
+  for (int i = 0; i < m->nplugin; i++) {
+    const mjpPlugin* p = mjp_getPluginAtSlot(m->plugin[i]);
+    if (!p || strcmp(p->name, "jumpsim.body")) continue;
+    int site[JS_MAXCONTACT], side[JS_MAXCONTACT], slot[JS_MAXCONTACT], cbody[JS_MAXCONTACT];
+    if (js_output_counts(m, i, count) < 0) return -1;
+    js_contact_sites(m, i, site, side, slot, cbody);
+    memcpy(body, cbody, count[JS_PER_CONTACT_BODY] * sizeof(int));
+    return 0;
+  }
+  return -1;
 }
 
 /* ---- functions for Python (ctypes): the same equations, for tests and the equilibrium solver ---- */
@@ -505,10 +688,14 @@ double jumpsim_cos_pennation(double l_ce, double l_opt, double pen) { return js_
 double jumpsim_re_hip(double tH, double tK) { return js_re_hip(tH, tK); }
 double jumpsim_re_knee(double tH, double tK, double tA) { return js_re_knee(tH, tK, tA); }
 double jumpsim_re_ankle(double tA, double tK) { return js_re_ankle(tA, tK); }
-double jumpsim_contact_normal(const double* params, double pz, double vz) {
-  return js_contact_normal((const js_contact*)params, pz, vz);
-}
 double jumpsim_minimal_activation(void) { return JS_Q_MIN; }
+
+/* params: the contact parameters in the order of jumpsim_layout_contact_parameter */
+double jumpsim_contact_normal(const double* params, double pz, double vz) {
+  js_contact c;
+  for (int k = 0; k < JS_NCONTACT_PARAMS; k++) js_contact_set(&c, k, params[k]);
+  return js_contact_normal(&c, pz, vz);
+}
 
 double jumpsim_tendon_force(const double* p, double l_mtu, double l_ce) {
   js_muscle mp = js_make_muscle(p);
@@ -537,7 +724,7 @@ double jumpsim_equilibrium_fiber_length(const double* p, double l_mtu, double q)
   return 0.5 * (lo + hi);
 }
 
-/* The same for n muscles at once (params: n records of 4, as above), into out[n]. */
+/* The same for n muscles at once (params: n parameter records, jumpsim_layout_muscle_parameter), into out[n]. */
 void jumpsim_equilibrium_fiber_lengths(const double* params, const double* l_mtu, const double* q, int n,
                                        double* out) {
   for (int i = 0; i < n; i++) out[i] = jumpsim_equilibrium_fiber_length(params + 4 * i, l_mtu[i], q[i]);

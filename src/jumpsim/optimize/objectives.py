@@ -80,9 +80,7 @@ def simulate_robust(patterns: list[Pattern], start, duration: float, model: mujo
     while todo:
         batch = [patterns[i] for i in todo]
         try:
-            # one pattern runs on the calling thread (simulate_many's pool wants nthread=0 then)
-            trajs = simulate_many(batch, start, duration, model=model, nthread=0 if len(batch) == 1 else nthread,
-                                  **options)
+            trajs = simulate_many(batch, start, duration, model=model, nthread=nthread, **options)
         except SimulationError as err:
             bad = {todo[j] for j in err.indices}
             if not bad:
