@@ -9,10 +9,10 @@ contact.toml and muscle_paths.json. The same data in gait2392's own (Y-up) frame
 model (export.osim_model): leg_geometry(side), trunk_geometry(), model_data(), segment_inertial().
 """
 from jumpsim.model.builder import (
-    GROUPS, LEG_DOFS, SIDES, BodyOutputs, ModelError, body_outputs, body_weight_n, build, describe, leg_geometry,
-    mjcf, model_data, muscle_names, segment_inertial, timestep_default, trunk_geometry,
+    GROUPS, LEG_DOFS, SIDES, BodyOutputs, ModelError, body_outputs, body_weight_n, build, contact_bodies, describe,
+    leg_geometry, mjcf, model_data, muscle_names, segment_inertial, timestep_default, trunk_geometry,
 )
 
 __all__ = ["GROUPS", "LEG_DOFS", "SIDES", "BodyOutputs", "ModelError", "body_outputs", "body_weight_n", "build",
-           "describe", "leg_geometry", "mjcf", "model_data", "muscle_names", "segment_inertial", "timestep_default",
-           "trunk_geometry"]
+           "contact_bodies", "describe", "leg_geometry", "mjcf", "model_data", "muscle_names", "segment_inertial",
+           "timestep_default", "trunk_geometry"]
