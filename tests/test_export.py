@@ -275,8 +275,9 @@ def test_joint_moments_sto_names_the_generalized_forces_as_opensim_does(run):
     traj, model = run["traj"], run["model"]
     header, labels, v = _parse_mot(run["out"] / "joint_moments.sto")
     assert header["inDegrees"] == "no"
-    expected = {f"{c}_moment" for c in GAIT2392_COORDINATES if not c.startswith(("lumbar", "pelvis_t"))}
-    assert set(labels) == {"time"} | expected | {f"pelvis_t{a}_force" for a in "xyz"}
+    translations = {f"pelvis_t{a}" for a in "xyz"}
+    expected = {f"{c}_moment" for c in GAIT2392_COORDINATES - translations if not c.startswith("lumbar")}
+    assert set(labels) == {"time"} | expected | {f"{c}_force" for c in translations}
     col = {n: v[:, i] for i, n in enumerate(labels)}
     for j in range(1, model.njnt):
         name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, j)

@@ -177,7 +177,7 @@ def inverse_dynamics(jump, load_script):
 
 
 def test_opensim_inverse_dynamics_of_the_push_off_recovers_what_jumpsim_applied(jump, inverse_dynamics):
-    """InverseDynamicsTool as a biomechanist runs it (unfiltered coordinates through its splines)."""
+    """InverseDynamicsTool as a biomechanist runs it: unfiltered coordinates through its splines."""
     traj, _ = jump
     r = inverse_dynamics["spline"]
     k = takeoff_index(traj)
@@ -188,3 +188,25 @@ def test_opensim_inverse_dynamics_of_the_push_off_recovers_what_jumpsim_applied(
     for side in SIDES:
         for dof in ("hip_flexion", "knee_angle", "ankle_angle"):
             assert r["rms_difference_nm"][f"{dof}_{side}"] <= 2.0, (dof, side)
+
+
+def test_on_the_steps_own_accelerations_opensim_finds_every_joint_moment_jumpsim_applied(inverse_dynamics):
+    """OpenSim's solver with the accelerations the simulation had (its Euler steps' differences): what
+    is left is the model's own disagreement, and the loads' (without the free moments hip rotation and
+    subtalar would be off by 1 N m RMS)."""
+    r = inverse_dynamics["steps"]
+    assert r["residual_force_max_n"] <= 1.0
+    assert r["residual_moment_max_nm"] <= 0.2
+    assert max(r["max_difference_nm"].values()) <= 0.05, r["max_difference_nm"]
+
+
+def test_the_toes_carry_their_share_of_the_force(jump, inverse_dynamics):
+    """The toes' load on the toes at their own centre of pressure: OpenSim's mtp moment is jumpsim's
+    (with the toes' load on calcn it would be off by 2 N m RMS, about jumpsim's whole mtp moment)."""
+    traj, _ = jump
+    k = takeoff_index(traj)
+    toes = [traj.contact_bodies.index(f"toes_{s}") for s in SIDES]
+    assert traj.contact_force[:k, toes, 2].max() > 50.0
+    for side in SIDES:
+        assert inverse_dynamics["steps"]["max_difference_nm"][f"mtp_angle_{side}"] <= 0.01
+        assert inverse_dynamics["spline"]["rms_difference_nm"][f"mtp_angle_{side}"] <= 0.05

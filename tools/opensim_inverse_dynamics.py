@@ -7,7 +7,8 @@ What it does
     total vertical ground force is below 1 % of body weight (jumpsim's definition). OpenSim fits
     quintic splines through the coordinates (at the 0.5 ms simulation step) and differentiates them.
     Compares its results with OUT/joint_moments.sto: the pelvis residuals (jumpsim applies nothing
-    at the root) and, per leg DOF, the RMS and largest difference. Then the same with OpenSim's
+    at the root) and, per leg DOF, the RMS and largest difference from jumpsim's joint moment less
+    what drives the joint's armature (the toe joint's rotor inertia, which OpenSim's model has not). Then the same with OpenSim's
     InverseDynamicsSolver on the simulation's own derivatives (the differences of its Euler steps),
     which tells the model's agreement from what the splines' derivatives add.
 
@@ -38,7 +39,7 @@ import numpy as np
 import opensim as osim
 
 from jumpsim.export.opensim import read_sto
-from jumpsim.model import LEG_DOFS
+from jumpsim.model import LEG_DOFS, build
 from jumpsim.simulate import first_takeoff_sample
 
 PELVIS_FORCES = ("pelvis_tx_force", "pelvis_ty_force", "pelvis_tz_force")
@@ -118,6 +119,23 @@ def inverse_dynamics_of_the_steps(out: Path, start: float, end: float) -> dict[s
     return {"time": col["time"][rows], **dict(zip(names, tau.T))}
 
 
+def armature_moments(out: Path) -> dict[str, np.ndarray]:
+    """Per leg DOF, the part of jumpsim's joint moment that drives its armature (a rotor inertia MuJoCo
+    adds to a joint, the toes' only; OpenSim's model has none): armature x the step's acceleration
+    (coordinates.mot's second differences), by the joint_moments.sto name, and "time"."""
+    model = build()
+    _, labels, values = read_sto(out / "coordinates.mot")
+    col = {n: values[:, i] for i, n in enumerate(labels)}
+    h = col["time"][1] - col["time"][0]
+    out = {"time": col["time"]}
+    for name in (f"{d}_{s}" for s in "rl" for d in LEG_DOFS):
+        q = np.radians(col[name])
+        acc = np.zeros_like(q)
+        acc[1:-1] = (q[2:] - 2 * q[1:-1] + q[:-2]) / h ** 2
+        out[f"{name}_moment"] = model.dof_armature[model.joint(name).dofadr[0]] * acc
+    return out
+
+
 def _figures(theirs: dict, ours: dict, weight: float) -> dict:
     rows = np.searchsorted(ours["time"], theirs["time"] - 1e-9)
     assert np.allclose(ours["time"][rows], theirs["time"], atol=1e-9), "inverse dynamics sampled off the motion"
@@ -139,7 +157,8 @@ def compare(out, start: float | None = None, end: float | None = None) -> dict:
     if start is None or end is None:
         start, end = pushoff(out, weight)
     _, labels, values = read_sto(out / "joint_moments.sto")
-    ours = dict(zip(labels, values.T))
+    rotor = armature_moments(out)
+    ours = {n: v - rotor.get(n, 0.0) if n != "time" else v for n, v in zip(labels, values.T)}
     return {"body_weight_n": weight,
             "spline": _figures(inverse_dynamics(out, start, end), ours, weight),
             "steps": _figures(inverse_dynamics_of_the_steps(out, start, end), ours, weight)}

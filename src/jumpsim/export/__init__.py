@@ -123,7 +123,7 @@ def write_outputs(traj: Trajectory, out_dir, formats: set[str] | None = None, me
         from jumpsim.export.osim_model import osim_text
         texts = {"mot": ("coordinates.mot", opensim.motion_text(traj, model)),
                  "grf_mot": ("grf.mot", opensim.grf_text(traj)),
-                 "external_loads": ("grf_external_loads.xml", opensim.external_loads_xml("grf.mot")),
+                 "external_loads": ("grf_external_loads.xml", opensim.external_loads_xml(traj, "grf.mot")),
                  "joint_moments": ("joint_moments.sto", opensim.joint_moments_text(traj, model)),
                  "id_setup": ("inverse_dynamics_setup.xml", opensim.inverse_dynamics_setup_xml(traj)),
                  "osim": ("model.osim", osim_text())}

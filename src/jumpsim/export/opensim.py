@@ -37,8 +37,12 @@ LUMBAR = ("lumbar_extension", "lumbar_bending", "lumbar_rotation")
 GRF_SUFFIXES = ("ground_force_vx", "ground_force_vy", "ground_force_vz",
                 "ground_force_px", "ground_force_py", "ground_force_pz")
 TORQUE_SUFFIXES = ("ground_torque_x", "ground_torque_y", "ground_torque_z")
-# the contact bodies in Trajectory order (contact_force etc.) and the OpenSim body each one is
-CONTACT_BODIES = ("calcn_l", "toes_l", "calcn_r", "toes_r")
+OPENSIM_SEGMENT = {"foot": "calcn", "toes": "toes"}  # jumpsim's contact segments as gait2392's bodies
+
+
+def contact_body_names(traj: Trajectory) -> list[str]:
+    """The OpenSim bodies of the Trajectory's contact bodies (contact_force etc.), in its order."""
+    return [f"{OPENSIM_SEGMENT[b.rsplit('_', 1)[0]]}_{b.rsplit('_', 1)[1]}" for b in traj.contact_bodies]
 
 
 def pelvis_coordinates(qpos: np.ndarray) -> np.ndarray:
@@ -86,11 +90,11 @@ def motion_text(traj: Trajectory, model: mujoco.MjModel) -> str:
                       "Angles are in degrees. Lumbar joint locked at 0."])
 
 
-def grf_labels() -> list[str]:
+def grf_labels(bodies: list[str]) -> list[str]:
     labels = ["time"]
-    for body in CONTACT_BODIES:
+    for body in bodies:
         labels += [f"{body}_{s}" for s in GRF_SUFFIXES]
-    for body in CONTACT_BODIES:
+    for body in bodies:
         labels += [f"{body}_{s}" for s in TORQUE_SUFFIXES]
     return labels
 
@@ -98,7 +102,7 @@ def grf_labels() -> list[str]:
 def grf_values(traj: Trajectory) -> np.ndarray:
     C = MJ_TO_YUP
     forces, torques = [traj.time[:, None]], []
-    for b in range(len(CONTACT_BODIES)):
+    for b in range(len(traj.contact_bodies)):
         loaded = (np.abs(traj.contact_force[:, b]).sum(axis=1) > 0)[:, None]
         forces += [traj.contact_force[:, b] @ C.T, np.where(loaded, traj.contact_cop[:, b] @ C.T, 0.0)]
         free = np.zeros((len(traj.time), 3))
@@ -108,15 +112,15 @@ def grf_values(traj: Trajectory) -> np.ndarray:
 
 
 def grf_text(traj: Trajectory) -> str:
-    return _sto_text("jumpsim_grf", grf_labels(), grf_values(traj), False,
+    return _sto_text("jumpsim_grf", grf_labels(contact_body_names(traj)), grf_values(traj), False,
                      ["Ground reaction force per contact body (calcn_r, toes_r, calcn_l, toes_l) in OpenSim",
                       "ground (X anterior, Y up, Z right): force N, point = that body's centre of pressure m,",
                       "torque = the free moment of its springs about the vertical through the point N m."])
 
 
-def external_loads_xml(grf_file: str) -> str:
+def external_loads_xml(traj: Trajectory, grf_file: str) -> str:
     forces = []
-    for body in CONTACT_BODIES:
+    for body in contact_body_names(traj):
         forces.append(f"""      <ExternalForce name="grf_{body}">
         <applied_to_body>{body}</applied_to_body>
         <force_expressed_in_body>ground</force_expressed_in_body>
