@@ -19,7 +19,7 @@ from jumpsim.export import write_outputs
 from jumpsim.export.motion import MJ_TO_YUP
 from jumpsim.export.opensim import coordinate_table
 from jumpsim.model import LEG_DOFS, SIDES, body_weight_n, model_data, muscle_names
-from jumpsim.metrics import takeoff_index
+from jumpsim.metrics import Analysis
 from jumpsim.muscles import geometry
 from jumpsim.pattern import Pattern
 from jumpsim.simulate import simulate
@@ -180,7 +180,7 @@ def test_opensim_inverse_dynamics_of_the_push_off_recovers_what_jumpsim_applied(
     """InverseDynamicsTool as a biomechanist runs it: unfiltered coordinates through its splines."""
     traj, _ = jump
     r = inverse_dynamics["spline"]
-    k = takeoff_index(traj)
+    k = Analysis(traj).takeoff_index
     assert r["window_s"] == pytest.approx([0.0, traj.time[k]]) and r["samples"] == k + 1
     assert inverse_dynamics["body_weight_n"] == pytest.approx(traj.body_weight_n, rel=1e-12)
     assert r["residual_force_max_bw"] <= 0.05     # issue 18: pelvis residual forces <= 5 % BW
@@ -204,7 +204,7 @@ def test_the_toes_carry_their_share_of_the_force(jump, inverse_dynamics):
     """The toes' load on the toes at their own centre of pressure: OpenSim's mtp moment is jumpsim's
     (with the toes' load on calcn it would be off by 2 N m RMS, about jumpsim's whole mtp moment)."""
     traj, _ = jump
-    k = takeoff_index(traj)
+    k = Analysis(traj).takeoff_index
     toes = [traj.contact_bodies.index(f"toes_{s}") for s in SIDES]
     assert traj.contact_force[:k, toes, 2].max() > 50.0
     for side in SIDES:

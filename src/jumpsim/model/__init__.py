@@ -12,7 +12,8 @@ from jumpsim.model.builder import (
     GROUPS, LEG_DOFS, SIDES, BodyOutputs, ModelError, body_outputs, body_weight_n, build, contact_bodies, describe,
     leg_geometry, mjcf, model_data, muscle_names, segment_inertial, timestep_default, trunk_geometry,
 )
+from jumpsim.model.scratch import scratch_data
 
 __all__ = ["GROUPS", "LEG_DOFS", "SIDES", "BodyOutputs", "ModelError", "body_outputs", "body_weight_n", "build",
-           "contact_bodies", "describe", "leg_geometry", "mjcf", "model_data", "muscle_names", "segment_inertial",
-           "timestep_default", "trunk_geometry"]
+           "contact_bodies", "describe", "leg_geometry", "mjcf", "model_data", "muscle_names", "scratch_data",
+           "segment_inertial", "timestep_default", "trunk_geometry"]

@@ -7,9 +7,8 @@ the bounds. Every random number comes from one numpy Generator seeded with `seed
 pycma's `randn`; numpy's global random state is not used), so a seed reproduces a run bit for bit,
 and the whole population of a generation is evaluated in one batched call.
 
-Restarts (`stall`): a run that settles in a local optimum stays there (measured on the maximal
-jump from the naive start: 2 of 8 seeds stalled at apex 1.35 and 1.39 m while the others passed 1.45 m).
-With stall = (evaluations, tolerance), when the current run's best has improved by less than
+Restarts (`stall`): a run that settles in a local optimum stays there (some seeds of the maximal
+jump from the naive start do; docs/optimal-jumps.md). With stall = (evaluations, tolerance), when the current run's best has improved by less than
 `tolerance` over its last `evaluations` evaluations, or pycma stops it, a new run starts from x0 with
 sigma0, the same population size and the random stream continued: an independent restart (as in
 IPOP-CMA-ES, Auger & Hansen 2005, without its growing population, which costs more evaluations
@@ -23,14 +22,13 @@ from typing import Callable
 import cma
 import numpy as np
 
+from jumpsim.checks import integer_in, number_in
 from jumpsim.optimize.base import OptimizerResult, Tracker, check_budget, check_seed
 from jumpsim.optimize.checkpoint import Checkpointer
 
 DEFAULT_SIGMA0 = 0.15  # in normalised coordinates (a fraction of each parameter's range)
 # From a start that is already a good jump (a shipped optimum or a blend of two) a step of 0.15
-# leaves its basin: 2000 simulations from the 95%, 85% and 105% squats' blend starts (apex 1.4787,
-# 1.4263, 1.4396 m) found nothing better, while 0.05 reached 1.4857, 1.4677, 1.4396 and 0.02
-# reached 1.4869, 1.4709, 1.4407 m.
+# leaves its basin and finds nothing better; small steps refine it (docs/optimal-jumps.md).
 REFINE_SIGMA0 = 0.02
 
 
@@ -55,10 +53,8 @@ def check_stall(stall) -> tuple[int, float] | None:
         evaluations, tolerance = stall
     except (TypeError, ValueError):
         raise ValueError(f"stall = {stall!r}: must be None or (evaluations, tolerance)") from None
-    if isinstance(evaluations, bool) or not isinstance(evaluations, (int, np.integer)) or evaluations < 1 \
-            or not (np.isfinite(tolerance) and tolerance >= 0):
-        raise ValueError(f"stall = {stall!r}: evaluations must be a positive integer, tolerance finite and >= 0")
-    return int(evaluations), float(tolerance)
+    return (integer_in("stall evaluations", evaluations, 1),
+            number_in("stall tolerance", tolerance, 0.0, float("inf")))
 
 
 def stalled(run_best: list[tuple[int, float]], evaluations: int, tolerance: float) -> bool:
@@ -82,8 +78,7 @@ def minimize_cma(objective: Callable[[np.ndarray], np.ndarray], x0, lower, upper
     span = upper - lower
     n = len(lower)
     popsize = default_popsize(n) if popsize is None else popsize
-    if isinstance(popsize, bool) or not isinstance(popsize, (int, np.integer)) or popsize < 2:
-        raise ValueError(f"popsize = {popsize!r}: must be an integer >= 2")
+    popsize = integer_in("popsize", popsize, 2)
     if budget < popsize + 1:
         raise ValueError(f"budget = {budget}: CMA-ES needs at least popsize + 1 = {popsize + 1} evaluations")
     stall = check_stall(stall)
