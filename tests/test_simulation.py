@@ -140,7 +140,7 @@ def test_the_contact_bodies_add_up_to_each_foot(example):
     loaded = fz > 1.0
     mean = (force[..., 2:3] * cop).sum(axis=2)[loaded] / fz[loaded][:, None]
     np.testing.assert_allclose(mean, example.cop[loaded], atol=1e-12)
-    k = takeoff_index(example)
+    k = Analysis(example).takeoff_index
     toes = example.contact_force[k - 40:k, [1, 3], 2]
     assert (toes > 0.05 * example.grf[k - 40:k, :, 2]).all()
     unloaded = example.contact_force[..., 2] <= 1e-9
@@ -157,7 +157,7 @@ def test_the_recorded_motion_obeys_its_equations_of_motion_with_the_net_joint_mo
     moment)."""
     import mujoco
     data = mujoco.MjData(model)
-    h, k_off = model.opt.timestep, takeoff_index(example)
+    h, k_off = model.opt.timestep, Analysis(example).takeoff_index
     lo, hi = model.jnt_range[1:].T  # the hinges, whose qpos follow the root's 7
     past = (example.qpos[:-1, 7:] < lo) | (example.qpos[:-1, 7:] > hi)
     at_limit = list(np.nonzero(past.any(axis=1))[0])

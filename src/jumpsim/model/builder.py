@@ -210,7 +210,7 @@ def arm_points(side: str) -> dict[str, np.ndarray]:
     trunk's axis; the wrist on the iliac crest, above the side of the drawn pelvis, the hand's axis
     at half his hip width, pointing forward and down along the pelvis; the elbow out and back."""
     h, lateral = STATURE_M, (1.0 if side == "l" else -1.0)
-    torso = _mj(_data()["body"]["bodies"]["torso"]["origin_in_pelvis"])
+    torso = _mj(trunk_geometry()["torso_origin"])
     shoulder = np.array([torso[0], lateral * (0.259 * h / 2 - ARM_RADII["upper"]), _sole_z() + 0.818 * h])
     wrist = np.array([-0.10, lateral * 0.191 * h / 2, 0.05])
     tip = wrist + 0.108 * h * np.array([1.0, 0.0, -1.0]) / np.sqrt(2.0)
