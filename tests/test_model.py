@@ -41,7 +41,8 @@ TABLE_1 = {  # the paper's Table 1: F_max, pennation, L_opt, L_slack
 MODEL_TABLE = TABLE_1 | {"SOLEU": (5880.7, 25.0, 0.0500, 0.2500)}
 REFERENCE = Path(__file__).parent / "data" / "gait2392_moment_arms.json"
 # gait2392's .osim: in $JUMPSIM_MODEL_DATA, else in shared/model-data beside the repository
-MODEL_DATA = Path(os.environ.get("JUMPSIM_MODEL_DATA", Path(__file__).resolve().parents[2] / "shared" / "model-data"))
+MODEL_DATA = Path(os.environ.get("JUMPSIM_MODEL_DATA",
+                                 Path(__file__).resolve().parents[2] / "shared" / "model-data"))
 GAIT2392 = MODEL_DATA / "gait2392_thelen2003muscle.osim"
 
 

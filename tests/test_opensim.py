@@ -125,7 +125,8 @@ def test_muscles_have_table_1s_parameters_and_jumpsims_paths_in_any_pose(exporte
         m, p = osim.Thelen2003Muscle.safeDownCast(muscles.get(name)), model_data()["muscles"][name[:-2]]
         assert (m.getMaxIsometricForce(), m.getOptimalFiberLength(), m.getTendonSlackLength()) == (
             p["f_max"], p["l_opt"], p["l_slack"])
-        assert m.getPennationAngleAtOptimalFiberLength() == pytest.approx(np.radians(p["pennation_deg"]), abs=1e-15)
+        pennation = m.getPennationAngleAtOptimalFiberLength()
+        assert pennation == pytest.approx(np.radians(p["pennation_deg"]), abs=1e-15)
     poses = _random_poses(model, 12, seed=2392)
     poses[:6, [model.jnt_qposadr[model.joint(f"hip_flexion_{s}").id] for s in SIDES]] = np.radians(100)  # wrapped
     for qpos in poses:

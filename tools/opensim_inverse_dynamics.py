@@ -8,9 +8,9 @@ What it does
     quintic splines through the coordinates (at the 0.5 ms simulation step) and differentiates them.
     Compares its results with OUT/joint_moments.sto: the pelvis residuals (jumpsim applies nothing
     at the root) and, per leg DOF, the RMS and largest difference from jumpsim's joint moment less
-    what drives the joint's armature (the toe joint's rotor inertia, which OpenSim's model has not). Then the same with OpenSim's
-    InverseDynamicsSolver on the simulation's own derivatives (the differences of its Euler steps),
-    which tells the model's agreement from what the splines' derivatives add.
+    what drives the joint's armature (the toe joint's rotor inertia, which OpenSim's model has not).
+    Then the same with OpenSim's InverseDynamicsSolver on the simulation's own derivatives (the
+    differences of its Euler steps), which tells the model's agreement from what the splines add.
 
 Inputs
     OUT         a directory written by `jumpsim simulate --out OUT` with the mot format
@@ -105,7 +105,8 @@ def inverse_dynamics_of_the_steps(out: Path, start: float, end: float) -> dict[s
     h = col["time"][1] - col["time"][0]
     u = np.vstack([np.zeros((1, q.shape[1])), np.diff(q, axis=0) / h])
     a = np.vstack([np.diff(u, axis=0) / h, np.zeros((1, q.shape[1]))])
-    rows = np.flatnonzero((col["time"] >= start - 1e-9) & (col["time"] <= end + 1e-9) & (col["time"] > col["time"][0]))
+    t = col["time"]
+    rows = np.flatnonzero((t >= start - 1e-9) & (t <= end + 1e-9) & (t > t[0]))  # row 0 has no previous step
     solver = osim.InverseDynamicsSolver(model)
     tau = np.zeros((len(rows), len(coords)))
     for r, k in enumerate(rows):

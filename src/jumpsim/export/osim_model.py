@@ -15,8 +15,9 @@ As well as OpenSim allows:
   pennation (model/muscles.toml); their paths are FunctionBasedPath with jumpsim's path polynomials
   (model/muscle_paths.json, plus path_offset_m) as MultivariatePolynomialFunction, or, for a path
   that wraps beyond a hip flexion angle (hip_wrap_deg), as ExpressionBasedFunctions of the same
-  polynomial for its length and moment arms, continued beyond the wrap as the plugin does. Thelen's Hill curves are not jumpsim's
-  (van Soest & Bobbert); the constants that map one to one are read from the C equations.
+  polynomial for its length and moment arms, continued beyond the wrap as the plugin does.
+  Thelen's Hill curves are not jumpsim's (van Soest & Bobbert); the constants that map one to one
+  are read from the C equations.
 - foot contact: an ExponentialContactForce (Simbody's exponential spring) at each of jumpsim's
   contact points with its normal and friction parameters (model/contact.toml).
 Not in the model: the passive joint moments, the frontal-plane stabilizer springs, joint damping,
@@ -156,7 +157,8 @@ def _leg_joints(parent: ET.Element, side: str) -> None:
                   {c: (d[c[:-2]]["range"], 0.0, False) for c, _ in hip})
     _hinge(parent, f"knee{s}", (f"femur{s}", f"tibia{s}"), (g["knee_hinge"], -g["tibia_from_hinge"]),
            f"knee_angle{s}", d["knee_angle"])
-    _hinge(parent, f"ankle{s}", (f"tibia{s}", f"talus{s}"), (g["ankle"], zero), f"ankle_angle{s}", d["ankle_angle"])
+    _hinge(parent, f"ankle{s}", (f"tibia{s}", f"talus{s}"), (g["ankle"], zero), f"ankle_angle{s}",
+           d["ankle_angle"])
     _hinge(parent, f"subtalar{s}", (f"talus{s}", f"calcn{s}"), (g["subtalar"], zero), f"subtalar_angle{s}",
            d["subtalar_angle"])
     _hinge(parent, f"mtp{s}", (f"calcn{s}", f"toes{s}"), (g["mtp"], zero), f"mtp_angle{s}", d["mtp_angle"])
@@ -268,7 +270,8 @@ def hill_constants() -> dict[str, float]:
     return {"activation_time_constant": 1.0 / lib.jumpsim_activation_rate(1.0, 0.0),
             "deactivation_time_constant": -1.0 / lib.jumpsim_activation_rate(0.0, 1.0),
             "max_contraction_velocity": v_max,
-            "FmaxTendonStrain": 1.0 / math.sqrt(lib.jumpsim_tendon_force_rel(2.0, 1.0)),  # F/F_max = (strain/s0)^2
+            # F / F_max = (stretch / (s0 L_slack))^2: at a stretch of one L_slack, 1 / s0^2
+            "FmaxTendonStrain": 1.0 / math.sqrt(lib.jumpsim_tendon_force_rel(2.0, 1.0)),
             "KshapeActive": width_sq, "Af": 1.0 / (ratio - 2.0)}
 
 
