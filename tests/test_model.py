@@ -4,6 +4,7 @@ layout the builder and the plugin share."""
 import dataclasses
 import json
 import math
+import re
 import subprocess
 import sys
 import tomllib
@@ -146,7 +147,8 @@ def test_the_muscle_and_path_records_the_builder_writes_are_what_the_plugin_read
     layout, table = native.layout(), MuscleTable.of(model)
     assert LEG_DOFS == layout.leg_dofs and len(layout.leg_dofs) == 7
     assert len(model.numeric("jumpsim_muscles").data) == len(layout.muscle_record) * model.nu
-    wrap = np.asarray(model.numeric("jumpsim_muscles").data).reshape(model.nu, -1)[:, layout.muscle_record.index("hip_wrap")]
+    records = np.asarray(model.numeric("jumpsim_muscles").data).reshape(model.nu, -1)
+    wrap = records[:, layout.muscle_record.index("hip_wrap")]
     data = mujoco.MjData(model)
     squat.to_data(model, data)
     q = {side: {dof: 0.03 * (i + 1) * sign for i, dof in enumerate(LEG_DOFS)} for side, sign in (("l", 1), ("r", -1))}
@@ -224,3 +226,21 @@ def test_the_sensor_layout_is_the_plugins(model):
     out = body_outputs(model, np.zeros((5, 3, model.nsensordata)))
     assert out.grf.shape == (5, 3, 2, 3) and out.contact_free_moment.shape == (5, 3, 4)
     assert out.joint_moment.shape == (5, 3, model.nv)
+
+
+@pytest.mark.parametrize("change, reason", [
+    (lambda xml: xml.replace('<config key="kp" value="2000.0"/>', ""), "contact attribute kp missing"),
+    (lambda xml: xml.replace("contact_r_hallux", "contact_r_thumb", 1), "contact site 'contact_r_thumb' not found"),
+    (lambda xml: xml.replace('<numeric name="jumpsim_muscles" data="0 0 ', '<numeric name="jumpsim_muscles" data="0 ', 1),
+     f"custom numeric jumpsim_muscles missing or not of {len(native.layout().muscle_record)}-number records"),
+    (lambda xml: xml.replace('joint name="mtp_angle_l"', 'joint name="toe_angle_l"'), "joint mtp_angle_l not found"),
+    (lambda xml: xml.replace('<numeric name="jumpsim_paths" data="13 ', '<numeric name="jumpsim_paths" data="14 ', 1),
+     "jumpsim_paths has"),
+])
+def test_bad_plugin_data_is_refused_with_the_reason(change, reason):
+    """Whatever the plugin finds wrong in the model data, it says what, frees what it had read, and
+    the model does not compile."""
+    xml = change(mjcf())
+    assert xml != mjcf()
+    with pytest.raises(ValueError, match=f"jumpsim.body: {re.escape(reason)}"):
+        mujoco.MjModel.from_xml_string(xml)

@@ -321,14 +321,15 @@ def body_outputs(model: mujoco.MjModel, sensordata: np.ndarray) -> BodyOutputs:
     """The plugin's outputs in `sensordata` (one MjData's, or a rollout's (..., nsensordata))."""
     layout = native.sensor_layout(model)
     sensor = model.sensor("body_outputs")
-    if sensor.dim[0] != layout.size:
-        raise ModelError(f"the sensor body_outputs has {sensor.dim[0]} numbers, its layout {layout.size}")
+    adr, dim = int(sensor.adr[0]), int(sensor.dim[0])
+    if dim != layout.size:
+        raise ModelError(f"the sensor body_outputs has {dim} numbers, its layout {layout.size}")
     s = np.asarray(sensordata)
     lead = s.shape[:-1]
 
     def part(name):
         offset, rows, cols = layout.parts[name]
-        values = s[..., sensor.adr[0] + offset:sensor.adr[0] + offset + rows * cols]
+        values = s[..., adr + offset:adr + offset + rows * cols]
         return values.reshape(*lead, rows, cols) if cols > 1 else values
     return BodyOutputs(**{f.name: part(f.name) for f in fields(BodyOutputs)})
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import ctypes
 import functools
+import weakref
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -125,8 +126,18 @@ class SensorLayout:
         return sum(rows * cols for _, rows, cols in self.parts.values())
 
 
+_SENSOR_LAYOUTS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
 def sensor_layout(model: mujoco.MjModel) -> SensorLayout:
-    """The layout of the plugin's sensor in `model`, as the plugin computes it."""
+    """The layout of the plugin's sensor in `model`, as the plugin computes it (once per model: every
+    simulated trajectory reads it)."""
+    if model not in _SENSOR_LAYOUTS:
+        _SENSOR_LAYOUTS[model] = _ask_sensor_layout(model)
+    return _SENSOR_LAYOUTS[model]
+
+
+def _ask_sensor_layout(model: mujoco.MjModel) -> SensorLayout:
     lib = load()
     kinds = layout().sensor_row_kinds
     count = np.zeros(len(kinds), np.intc)

@@ -44,9 +44,10 @@ static const char JS_SIDE_SUFFIX[JS_NSIDE] = {'l', 'r'};
 enum { JS_MR_GROUP, JS_MR_SIDE, JS_MR_F_MAX, JS_MR_PENNATION, JS_MR_L_OPT, JS_MR_L_SLACK, JS_MR_OFFSET, JS_MR_WRAP,
        JS_MUSCLE_RECORD };
 static const char* JS_MUSCLE_FIELDS[JS_MUSCLE_RECORD] = {
-    [JS_MR_GROUP] = "group",     [JS_MR_SIDE] = "side",       [JS_MR_F_MAX] = "f_max",
-    [JS_MR_PENNATION] = "pennation", [JS_MR_L_OPT] = "l_opt", [JS_MR_L_SLACK] = "l_slack",
-    [JS_MR_OFFSET] = "path_offset", [JS_MR_WRAP] = "hip_wrap"};
+    [JS_MR_GROUP] = "group",          [JS_MR_SIDE] = "side",       /* group index, side index */
+    [JS_MR_F_MAX] = "f_max",          [JS_MR_PENNATION] = "pennation", /* N, rad (at L_opt) */
+    [JS_MR_L_OPT] = "l_opt",          [JS_MR_L_SLACK] = "l_slack", /* m */
+    [JS_MR_OFFSET] = "path_offset",   [JS_MR_WRAP] = "hip_wrap"};  /* m; hip flexion (rad) */
 #define JS_MUSCLE_PARAMS 4
 _Static_assert(JS_MR_L_SLACK - JS_MR_F_MAX + 1 == JS_MUSCLE_PARAMS, "js_make_muscle reads f_max..l_slack");
 
@@ -230,16 +231,15 @@ static int js_read_contact(js_body* b, const mjModel* m, int instance) {
 static int js_count_terms(js_body* b, const double* pd, int psize) {
   b->ngroup = (int)pd[0];
   if (b->ngroup < 0 || !(b->term_start = js_calloc(b->ngroup + 1, sizeof(int), "path groups"))) return -1;
-  int pos = 1, nterm = 0;
-  for (int g = 0; g < b->ngroup && pos < psize; g++) {
+  int pos = 1, nterm = 0, g = 0;
+  for (; g < b->ngroup && pos < psize && pd[pos] >= 0; g++) {
     b->term_start[g] = nterm;
-    int n = (int)pd[pos];
-    nterm += n;
-    pos += 1 + n * (JS_NLEG + 1);
+    nterm += (int)pd[pos];
+    pos += 1 + (int)pd[pos] * (JS_NLEG + 1);
   }
   b->term_start[b->ngroup] = nterm;
-  if (pos != psize) {
-    mju_warning("jumpsim.body: jumpsim_paths has %d numbers, its header says %d", psize, pos);
+  if (g < b->ngroup || pos != psize) {
+    mju_warning("jumpsim.body: jumpsim_paths has %d numbers, not the %d groups its header says", psize, b->ngroup);
     return -1;
   }
   return nterm;
@@ -385,12 +385,14 @@ static void js_muscle_geometry(const js_body* b, const mjData* d) {
       for (int e = 1; e < JS_MAXPOW; e++) pw[s][j][e] = pw[s][j][e - 1] * x;
     }
   }
+  double wrapped[JS_NLEG][JS_MAXPOW]; /* the powers with hip flexion at the wrap angle */
   for (int i = 0; i < b->nmus; i++) {
-    double p[JS_NLEG][JS_MAXPOW];
-    memcpy(p, pw[b->side[i]], sizeof(p));
-    double hip = p[0][1], past = hip - b->wrap[i];
+    const double(*p)[JS_MAXPOW] = pw[b->side[i]];
+    double past = p[0][1] - b->wrap[i];
     if (past > 0.0) {
-      for (int e = 1; e < JS_MAXPOW; e++) p[0][e] = p[0][e - 1] * b->wrap[i];
+      memcpy(wrapped, p, sizeof(wrapped));
+      for (int e = 1; e < JS_MAXPOW; e++) wrapped[0][e] = wrapped[0][e - 1] * b->wrap[i];
+      p = wrapped;
     }
     double len = b->offset[i];
     double* dl = b->dl_dq + i * JS_NLEG;
@@ -601,9 +603,10 @@ static void js_reset(const mjModel* m, mjtNum* plugin_state, void* plugin_data, 
 
 static int js_nstate(const mjModel* m, int instance) { return 2 * js_count_contacts(m, instance); }
 
-/* The row counts of the sensor's parts (JS_OUTPUTS) in model m; -1 if its contact sites are bad. */
-static int js_output_counts(const mjModel* m, int instance, int count[JS_NCOUNT]) {
-  int site[JS_MAXCONTACT], side[JS_MAXCONTACT], slot[JS_MAXCONTACT], body[JS_MAXCONTACT];
+/* The row counts of the sensor's parts (JS_OUTPUTS) in model m, and the contact bodies' ids (body:
+ * JS_MAXCONTACT entries); -1 if its contact sites are bad. */
+static int js_output_counts(const mjModel* m, int instance, int count[JS_NCOUNT], int* body) {
+  int site[JS_MAXCONTACT], side[JS_MAXCONTACT], slot[JS_MAXCONTACT];
   count[JS_PER_SIDE] = JS_NSIDE;
   count[JS_PER_CONTACT_BODY] = js_contact_sites(m, instance, site, side, slot, body);
   count[JS_PER_MUSCLE] = js_nmuscles(m, instance);
@@ -612,8 +615,8 @@ static int js_output_counts(const mjModel* m, int instance, int count[JS_NCOUNT]
 }
 
 static int js_nsensordata(const mjModel* m, int instance, int sensor_id) {
-  int count[JS_NCOUNT];
-  if (js_output_counts(m, instance, count) < 0) count[JS_PER_CONTACT_BODY] = 0; /* js_init will refuse */
+  int count[JS_NCOUNT], body[JS_MAXCONTACT];
+  if (js_output_counts(m, instance, count, body) < 0) count[JS_PER_CONTACT_BODY] = 0; /* js_init refuses */
   return js_output_offset(JS_NOUT, count);
 }
 
@@ -668,9 +671,8 @@ int jumpsim_layout_counts(const mjModel* m, int* count, int* body) {
   for (int i = 0; i < m->nplugin; i++) {
     const mjpPlugin* p = mjp_getPluginAtSlot(m->plugin[i]);
     if (!p || strcmp(p->name, "jumpsim.body")) continue;
-    int site[JS_MAXCONTACT], side[JS_MAXCONTACT], slot[JS_MAXCONTACT], cbody[JS_MAXCONTACT];
-    if (js_output_counts(m, i, count) < 0) return -1;
-    js_contact_sites(m, i, site, side, slot, cbody);
+    int cbody[JS_MAXCONTACT];
+    if (js_output_counts(m, i, count, cbody) < 0) return -1;
     memcpy(body, cbody, count[JS_PER_CONTACT_BODY] * sizeof(int));
     return 0;
   }
