@@ -105,6 +105,7 @@ def _names(fn) -> tuple[str, ...]:
 
 @functools.cache
 def layout() -> Layout:
+    """The record layouts the plugin publishes (read once)."""
     lib = load()
     return Layout(**{field: _names(getattr(lib, fn)) for field, fn in _NAME_LISTS.items()})
 
