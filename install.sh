@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Installs jumpsim and everything it uses on a fresh Debian machine: CPU OpenGL for the offscreen
 # renderer (libosmesa6), the Khronos glTF validator and three.js for the export tests (npm), and the
-# package with its native plugin into .venv.
+# package with its native plugin, with the OpenSim package for the tests that check the exported
+# model, into .venv.
 set -euo pipefail
 cd "$(dirname "$0")"
 
@@ -15,4 +16,4 @@ if [ -f package.json ] && { [ ! -d node_modules/gltf-validator ] || [ ! -d node_
 fi
 [ -x .venv/bin/python ] || python3 -m venv .venv
 .venv/bin/python -m pip install -q --upgrade pip
-.venv/bin/python -m pip install -q '.[dev]'
+.venv/bin/python -m pip install -q '.[dev,opensim]'
