@@ -81,6 +81,22 @@ def test_a_squat_column_the_network_never_saw_is_predicted(squat, model):
         assert abs(miss) < (0.03 if h == 100 else 0.05), (h, miss)
 
 
+def test_the_networks_jumps_change_smoothly_along_the_squat(model):
+    """Continuity: the shipped network's jumps (unrefined) at 70 % over squats 85..100 % every 0.5 %,
+    across the band where a frozen adductor magnus once split the jumps into two techniques (a 9 cm
+    step between 94 and 94.5 %). No step larger than three times what the grid's neighbouring cells
+    imply for 0.5 %, plus 1 mm."""
+    grid, network, height = shipped_grid(), load_network(), 70.0
+    squats = np.asarray(grid.spec.squats)
+    cells = [shipped_cell(s, height)["provenance"]["flight_height_m"] for s in squats]
+    implied = float(np.max(np.abs(np.diff(cells)) / np.diff(squats))) * 0.5
+    flights = []
+    for s in np.arange(85.0, 100.01, 0.5):
+        traj = simulate_many([network.pattern(s, height)], start_state(s, model), model=model, until_takeoff=True)[0]
+        flights.append(Analysis(traj, model).flight_height_m)
+    assert np.max(np.abs(np.diff(flights))) <= 3 * implied + 0.001, (np.round(flights, 4), implied)
+
+
 def test_the_jump_command_prints_the_generator_figures_and_writes_the_files(tmp_path):
     res = subprocess.run([sys.executable, "-m", "jumpsim.cli", "jump", "--squat", "95", "--height", "70", "--json",
                           "--out", str(tmp_path), "--formats", "npz,bvh"], capture_output=True, text=True)

@@ -53,6 +53,21 @@ def test_eccentric_slope_is_twice_the_concentric_and_force_tends_to_1_5_isometri
     assert 0 < lib.jumpsim_fiber_velocity_rel(1.6, 1.0, 1.0) < np.inf
 
 
+def test_an_active_fibre_beyond_its_range_shortens_while_unloaded():
+    """Beyond 1 + width F_isom is 0, and Hill's v(F = 0) = -b q F_isom / a with it: an unloaded CE
+    there would freeze at any activation. With the floor it shortens back into its range, slowly when
+    barely active, and the velocity is continuous across the range's end."""
+    for x in (1.57, 1.7):
+        assert lib.jumpsim_fiber_velocity_rel(0.0, 0.3, x) < -0.05
+        assert -1e-3 < lib.jumpsim_fiber_velocity_rel(0.0, lib.jumpsim_minimal_activation(), x) < 0.0
+    edge = 1 + WIDTH
+    assert lib.jumpsim_fiber_velocity_rel(0.0, 0.3, edge - 1e-9) == pytest.approx(
+        lib.jumpsim_fiber_velocity_rel(0.0, 0.3, edge + 1e-9), rel=1e-6)
+    # inside the range, where F_isom is over the floor, Hill's relation is untouched (as above)
+    assert lib.jumpsim_fiber_velocity_rel(0.0, 1.0, 1.5) == pytest.approx(
+        -B_REL * lib.jumpsim_force_length(1.5) / (A_REL * lib.jumpsim_force_length(1.5)), rel=1e-12)
+
+
 def test_tendon_force_is_f_max_at_4_percent_strain():
     l_slack = 0.3
     assert lib.jumpsim_tendon_force_rel(1.04 * l_slack, l_slack) == pytest.approx(1.0)

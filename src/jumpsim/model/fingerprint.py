@@ -2,7 +2,8 @@
 optimal-pattern grid, trained network weights) are never used with another.
 
     model_fingerprint()   # 'a3f0...' (16 hex digits); changes with any mass, joint, muscle, path,
-                          # contact or time-step number, not with how the figure is drawn
+                          # contact or time-step number and with the plugin's physics version,
+                          # not with how the figure is drawn
 """
 from __future__ import annotations
 
@@ -12,6 +13,7 @@ import hashlib
 import mujoco
 import numpy as np
 
+from jumpsim import native
 from jumpsim.model.builder import DATA, build
 
 # the compiled model's fields the dynamics read (visual geoms, colours and cameras left out)
@@ -27,6 +29,7 @@ def _digest(model: mujoco.MjModel) -> str:
         h.update(np.ascontiguousarray(getattr(model, name)).tobytes())
     h.update(np.array([model.opt.timestep, *model.opt.gravity]).tobytes())
     h.update((DATA / "contact.toml").read_bytes())  # the contact parameters, given to the plugin as text
+    h.update(np.array([native.load().jumpsim_physics_version()]).tobytes())  # the plugin's equations
     return h.hexdigest()[:16]
 
 

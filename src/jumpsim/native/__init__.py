@@ -37,6 +37,7 @@ _SIGNATURES = {
     "jumpsim_re_ankle": [ctypes.c_double] * 2,
     "jumpsim_contact_normal": [ctypes.POINTER(ctypes.c_double), ctypes.c_double, ctypes.c_double],
     "jumpsim_minimal_activation": [],
+    "jumpsim_physics_version": [],
     "jumpsim_tendon_force": [ctypes.POINTER(ctypes.c_double), ctypes.c_double, ctypes.c_double],
     "jumpsim_fiber_rate": [ctypes.POINTER(ctypes.c_double)] + [ctypes.c_double] * 3,
     "jumpsim_equilibrium_fiber_length": [ctypes.POINTER(ctypes.c_double), ctypes.c_double, ctypes.c_double],

@@ -15,6 +15,10 @@
 
 #include <math.h>
 
+/* Raised whenever an equation or constant here changes the dynamics: results computed with another
+ * version (a grid, network weights, start squats) are refused through the model fingerprint. */
+#define JS_PHYSICS_VERSION 2
+
 /* ---- muscle constants ---------------------------------------------------- */
 #define JS_FL_WIDTH 0.56      /* [P] eq. 1-4, width of the force-length parabola (x L_opt) */
 #define JS_A_REL 0.41         /* [vSB] Hill constant a / F_max */
@@ -27,6 +31,8 @@
 #define JS_Q_MIN 0.005        /* Hatze's minimal active state: keeps the CE dynamics defined */
 #define JS_LCE_MIN 0.46       /* lower bound on L_CE / L_opt, just above 1 - width (buffer) */
 #define JS_PEE_START (1.0 + JS_FL_WIDTH) /* weak PEE only beyond the CE's own range [vSB] */
+#define JS_FISO_MIN 0.01      /* floor of F_isom in the force-velocity relation: keeps a CE beyond its range
+                                 (x > 1 + width, F_isom = 0) from freezing while its tendon is slack */
 
 /* [P] eq. 1-4: isometric force-length parabola, 1 at x = 1, 0 at x = 1 +- width, clipped at 0. */
 static inline double js_force_length(double x) {
@@ -69,6 +75,7 @@ static inline double js_activation_rate(double u, double q) {
  * a scales with F_isom beyond L_opt; b with q below q = 0.3 [vSB]. */
 static inline double js_fiber_velocity_rel(double f, double q, double x) {
   double fiso = js_force_length(x);
+  if (fiso < JS_FISO_MIN) fiso = JS_FISO_MIN; /* Hill's v(f = 0) = -b F_isom q / a would be 0 */
   double qf = q * fiso;
   double a = JS_A_REL * (x > 1.0 ? (fiso > 0.1 ? fiso : 0.1) : 1.0);
   double b = JS_B_REL * (q < 0.3 ? q / 0.3 : 1.0);
