@@ -23,7 +23,7 @@ from jumpsim.checks import number_in
 from jumpsim.metrics import Analysis, metrics
 from jumpsim.model import build
 from jumpsim.optimize.form import FORM_LIMITS, form_excess
-from jumpsim.optimize.objectives import TOLERANCE_M
+from jumpsim.optimize.objectives import TAKEOFF_WINDOW_MARGIN_S, TOLERANCE_M
 from jumpsim.ranges import HEIGHT_RANGE, SQUAT_RANGE
 from jumpsim.pattern import Pattern
 from jumpsim.pose import start_state
@@ -35,6 +35,7 @@ MAX_REFINEMENT_SIMULATIONS = 8
 REFINE_TOLERANCE_M = 0.99 * TOLERANCE_M   # inside the promised 1 mm, as the optimizer searches
 SLOPE_PROBE = 0.01                        # the second gain of a round, beside the secant's
 PRIOR_EXPONENT = 1.5                      # flight ~ gain^1.5 near the network's pattern: a first slope
+FIRST_WINDOW_S = 0.52                     # the first batch's window: the grid's jumps take off by 0.51 s
 
 
 @dataclass
@@ -81,15 +82,23 @@ def scaled(pattern: Pattern, gain: float) -> Pattern:
 
 
 class _Flights:
-    """Flight heights of patterns from one start, simulated up to take-off, counted."""
+    """Flight heights of patterns from one start, simulated up to take-off, counted. Each batch is
+    first simulated for a window (FIRST_WINDOW_S, then the latest take-off so far plus a margin: the
+    refinement's patterns share their timing); a jump still on the ground then is simulated again for
+    the whole duration (simulate_many: the window changes only the time spent)."""
 
     def __init__(self, start, model, nthread):
         self.start, self.model, self.nthread, self.count = start, model, nthread, 0
+        self.window_s = FIRST_WINDOW_S
 
     def __call__(self, patterns: list[Pattern]) -> list[float]:
-        trajs = simulate_many(patterns, self.start, model=self.model, nthread=self.nthread, until_takeoff=True)
+        trajs = simulate_many(patterns, self.start, model=self.model, nthread=self.nthread, until_takeoff=True,
+                              window_s=self.window_s)
         self.count += len(patterns)
-        return [Analysis(t, self.model).flight_height_m for t in trajs]
+        jumps = [Analysis(t, self.model) for t in trajs]
+        ends = [t.time[-1] for t, j in zip(trajs, jumps) if j.takeoff_index is not None]
+        self.window_s = max(ends) + TAKEOFF_WINDOW_MARGIN_S if ends else None
+        return [j.flight_height_m for j in jumps]
 
 
 def _refine(base: Pattern, target: float, first: float, flights: _Flights) -> tuple[float, float]:
