@@ -62,12 +62,7 @@ def _column_network(squat: float):
     return fit_network(X, Y, load_network().hidden, restarts=2)
 
 
-@pytest.mark.parametrize("squat", [
-    pytest.param(85.0, marks=pytest.mark.xfail(strict=True, reason=(
-        "open (docs/network.md, 'What is not met'): the deep maximal cells bend between 80 and 90 % (ADDLO's "
-        "timing), which a network without the 85 % column cannot know; its lower jumps there fly up to 8.7 % "
-        "short (at 100 % within 0.6 %)"))),
-    115.0])
+@pytest.mark.parametrize("squat", [85.0, 115.0])
 def test_a_squat_column_the_network_never_saw_is_predicted(squat, model):
     """Held out: a whole squat column. Network-only flight within 5% of each cell's target (its height
     percent of the directly optimized maximal flight) and at 100% within 3% of that maximal flight."""

@@ -8,7 +8,7 @@ from fake_jump import FakeJump
 from jumpsim.metrics import Analysis
 from jumpsim.model import build
 from jumpsim.muscles import MuscleTable
-from jumpsim.optimize import MaxHeight, TargetHeight
+from jumpsim.optimize import MaxHeight, Request, TargetHeight
 from jumpsim.optimize import objectives as objectives_module
 from jumpsim.optimize.form import FORM_LIMITS, HIP_LEAD_S, MAXIMAL_FORM_LIMITS, hip_push_lead_s
 from jumpsim.optimize.objectives import (FORM_APEX_M_PER_UNIT, FORM_MISS_M_PER_UNIT, PENALTY_PER_M,
@@ -137,6 +137,20 @@ def test_form_beyond_its_limit_is_penalised(squat, measure):
     e = on.score_trajectory(jump(2.5, limit + 5))  # 5 units count as 5 mm of miss
     assert not on.feasible(e.score)
     assert e.score == pytest.approx(0.2 + PENALTY_PER_M * (5 * FORM_MISS_M_PER_UNIT - SEARCH_TOLERANCE_M) + e.effort)
+
+
+def test_a_rotation_margin_moves_the_maximal_jumps_limit_inside(squat):
+    """rotation_margin_deg holds a maximal jump's flight rotation that far inside its form limit (the
+    grid's maximal cells, so that the network's patterns between them keep the limit)."""
+    spin_per_deg = np.radians(1.0) / (2 * 2.5 / 9.81)
+    limit = FORM_LIMITS["flight_rotation_deg"]
+    plain, margin = MaxHeight(squat, duration=0.2), MaxHeight(squat, duration=0.2, rotation_margin_deg=1.0)
+    free = margin.score_trajectory(FakeJump(2.5)).score
+    turned = FakeJump(2.5, spin=(limit - 0.25) * spin_per_deg)
+    assert plain.score_trajectory(turned).score == pytest.approx(free)
+    assert margin.score_trajectory(turned).score == pytest.approx(free + 0.75 * FORM_APEX_M_PER_UNIT)
+    with pytest.raises(ValueError, match=r"rotation_margin_deg = 6.*\[0, 5\] deg"):
+        Request(100.0, 100.0, rotation_margin_deg=6.0)
 
 
 def test_a_maximal_jump_that_pushes_the_hip_until_take_off_is_penalised(squat):

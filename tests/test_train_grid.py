@@ -48,6 +48,9 @@ def test_every_cell_is_an_optimization_with_its_provenance(reference):
     assert origin["provenance"]["procedure"].startswith("the best of the origin runs origin_seed0, origin_seed1")
     assert outer["provenance"]["start"] == cell_name(100, 100)  # continued from its inner neighbour
     assert outer["provenance"]["pull"] == {"anchor": cell_name(100, 100), "weight_m": TINY.pull_m}
+    # every maximal optimization keeps its flight rotation inside the limit by the spec's margin
+    assert origin["provenance"]["rotation_margin_deg"] == outer["provenance"]["rotation_margin_deg"] == 1.0
+    assert "rotation_margin_deg" not in cells[cell_name(100, 90)]["provenance"]
     for squat in TINY.squats:
         maximal, lower = (Pattern.from_dict(cells[cell_name(squat, h)]) for h in (100, 90))
         prov = cells[cell_name(squat, 90)]["provenance"]
@@ -153,6 +156,7 @@ def test_a_worker_killed_mid_cell_loses_nothing(where, reference, tmp_path):
     (["--heights", "50:90:10"], ["heights", "100"]),
     (["--budget", "0"], ["maximal_budget", "0", "positive integer"]),
     (["--dask-local", "0"], ["--dask-local", "0"]),
+    (["--rotation-margin", "-1"], ["rotation_margin_deg", "-1", "[0, 5] deg"]),
 ])
 def test_bad_grid_options_exit_2_naming_the_field(tmp_path, args, words):
     res = subprocess.run([sys.executable, "-m", "jumpsim.cli", "train-grid", "--store", str(tmp_path / "s"),

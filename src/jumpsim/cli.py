@@ -145,7 +145,8 @@ def cmd_train_grid(args) -> int:
     from jumpsim.train import GridSpec, GridStoreError, build_grid, make_executor
     try:
         options = {"maximal_budget": args.budget, "origin_budget": args.origin_budget,
-                   "lower_budget": args.lower_budget, "checkpoint_every": args.checkpoint_every}
+                   "lower_budget": args.lower_budget, "checkpoint_every": args.checkpoint_every,
+                   "rotation_margin_deg": args.rotation_margin}
         if args.origin_seeds is not None:
             options["origin_seeds"] = tuple(integer_in("--origin-seeds", int(s), 0, 2 ** 32 - 1)
                                             for s in args.origin_seeds.split(",") if s.strip())
@@ -348,6 +349,9 @@ def _train_grid_parser(g: argparse.ArgumentParser) -> None:
                    help="a maximal pattern the origin cell also refines (e.g. the previous model's)")
     g.add_argument("--checkpoint-every", type=int, default=None, metavar="N",
                    help=f"simulations between a cell's checkpoints (default {spec.checkpoint_every})")
+    g.add_argument("--rotation-margin", type=float, default=None, metavar="DEG",
+                   help=f"the maximal cells' flight rotation this far inside its form limit "
+                        f"(default {spec.rotation_margin_deg:g})")
     where = g.add_mutually_exclusive_group()
     where.add_argument("--workers", type=int, default=None, help="local worker processes (default: one per core)")
     where.add_argument("--dask-local", type=int, default=None, metavar="N",

@@ -148,7 +148,8 @@ class JumpObjective:
 
 class MaxHeight(JumpObjective):
     """Maximal jump: score = -apex height of the BCM (m), the paper's m g h + m hdot^2 / 2 as a height:
-    BCM height at take-off + v^2/2g, plus 1 cm per unit beyond the form limits (MAXIMAL_FORM_LIMITS).
+    BCM height at take-off + v^2/2g, plus 1 cm per unit beyond the form limits (MAXIMAL_FORM_LIMITS, the
+    flight rotation's less `rotation_margin_deg`).
     A pattern that never takes off scores -(the highest BCM height it reached on the ground), so
     failed jumps are finite and ordered by how high they got; an unstable simulation scores
     UNSTABLE_SCORE_MAX (+1), worse than any simulated pattern (apex > 0.5 m, penalty <= 1 m)."""
@@ -171,11 +172,18 @@ class MaxHeight(JumpObjective):
         self.window_s = max(ends) + TAKEOFF_WINDOW_MARGIN_S if ends else None
         return trajs
 
+    def __init__(self, start, *, rotation_margin_deg: float = 0.0, **settings):
+        super().__init__(start, **settings)
+        # a margin below the flight-rotation limit: patterns interpolated between maximal jumps at the
+        # limit (the network's) turn a little more than either
+        self.limits = MAXIMAL_FORM_LIMITS | {
+            "flight_rotation_deg": MAXIMAL_FORM_LIMITS["flight_rotation_deg"] - rotation_margin_deg}
+
     def score_trajectory(self, traj):
         if traj is None:
             return Evaluation(UNSTABLE_SCORE_MAX, False, False, float("nan"), 0.0)
         jump = Analysis(traj, self.model)
-        form, excess = form_excess(jump, MAXIMAL_FORM_LIMITS)
+        form, excess = form_excess(jump, self.limits)
         return Evaluation(-jump.apex_m + FORM_APEX_M_PER_UNIT * excess, True, jump.takeoff is not None,
                           jump.apex_m, jump.flight_height_m, form=form)
 

@@ -54,6 +54,8 @@ class SearchPlan:
             key["program"] = space.program.vector().tolist()
         if self.objective.pull is not None:
             key["pull"] = {"anchor": self.objective.pull.anchor.tolist(), "weight_m": self.objective.pull.weight}
+        if r.maximal and r.rotation_margin_deg:
+            key["rotation_margin_deg"] = r.rotation_margin_deg
         return key
 
     def provenance(self, result: OptimizerResult, flight_height_m: float) -> dict:
@@ -71,6 +73,8 @@ class SearchPlan:
                         **self.objective.space.describe(result.x))
         if self.objective.pull is not None:
             prov["pull"] = {"anchor": r.anchor_label or GIVEN_LABEL, "weight_m": self.objective.pull.weight}
+        if r.maximal and r.rotation_margin_deg:
+            prov["rotation_margin_deg"] = r.rotation_margin_deg
         return prov
 
     def description(self, result: OptimizerResult) -> str:
@@ -103,7 +107,7 @@ def plan_search(request: Request, max_pattern: Pattern | None = None) -> SearchP
     settings = dict(duration=request.duration, model=model, nthread=request.nthread)
     pull = Pull(request.anchor.vector(), request.pull_m) if request.anchor is not None else None
     if request.maximal:
-        objective = MaxHeight(start, pull=pull, **settings)
+        objective = MaxHeight(start, pull=pull, rotation_margin_deg=request.rotation_margin_deg, **settings)
         if request.x0 is not None:
             return SearchPlan(request, objective, request.x0.vector(), request.x0_label or GIVEN_LABEL,
                               refine=request.refine)

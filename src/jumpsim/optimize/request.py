@@ -22,6 +22,7 @@ DEFAULT_BUDGET = 2000
 DEFAULT_CHECKPOINT_EVERY = 200
 MIN_DURATION_S = 0.05
 MAX_FLIGHT_HEIGHT_M = 3.0
+MAX_ROTATION_MARGIN_DEG = 5.0
 
 
 @dataclass(frozen=True)
@@ -43,7 +44,8 @@ class Request:
     start_gains ("maximal" timing): the (monoarticular, biarticular) gains to start from (default:
     both at height/100), e.g. the least-effort gains of a neighbouring height.
     anchor, pull_m (searches of all 39 parameters): each score is pulled towards the anchor pattern
-    by pull_m (m) per unit squared normalised distance (objectives.Pull); anchor_label names it."""
+    by pull_m (m) per unit squared normalised distance (objectives.Pull); anchor_label names it.
+    rotation_margin_deg (a maximal jump): its flight rotation is held that far inside the form limit."""
     squat_percent: float = 100.0
     height_percent: float = 100.0
     optimizer: str = "cma"
@@ -65,6 +67,7 @@ class Request:
     anchor: Pattern | None = None
     anchor_label: str | None = None
     pull_m: float = 0.0
+    rotation_margin_deg: float = 0.0
 
     def __post_init__(self):
         checked = {
@@ -81,6 +84,8 @@ class Request:
             "restarts": one_of("restarts", self.restarts, (True, False)),
             "refine": one_of("refine", self.refine, (True, False)),
             "pull_m": number_in("pull_m", self.pull_m, 0.0, 1.0, " m"),
+            "rotation_margin_deg": number_in("rotation_margin_deg", self.rotation_margin_deg, 0.0,
+                                             MAX_ROTATION_MARGIN_DEG, " deg"),
         }
         if self.max_height_m is not None:
             checked["max_height_m"] = number_in("max_height_m", self.max_height_m, 0.0, MAX_FLIGHT_HEIGHT_M, " m",

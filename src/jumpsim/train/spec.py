@@ -9,7 +9,9 @@ jump and, if given, one run refining `origin_start` (a pattern vector: e.g. a pr
 optimum, so that a rebuild inherits the search effort that found it); every other maximal cell
 starts from its inner neighbour's pattern with small steps, pulled towards it by `pull_m`
 (objectives.Pull), so that neighbouring cells stay in one basin and the parameters that do not
-change the jump keep their neighbour's values. A lower cell keeps its squat's
+change the jump keep their neighbour's values. Every maximal cell keeps its flight rotation
+`rotation_margin_deg` inside the form limit: the optimum sits at the limit, and the network's patterns
+between two cells at it turn a little more than either. A lower cell keeps its squat's
 maximal timing and chooses the two amplitude gains of least effort (space.MotorProgram), continued
 from the next higher height's gains with small steps: least effort is flat along the target height's
 curve in the two gains, and a search from (h/100, h/100) ends anywhere along it.
@@ -56,6 +58,7 @@ class GridSpec:
     maximal_budget: int = 3000    # of each continued maximal cell
     lower_budget: int = 600       # of each lower cell (two gains)
     pull_m: float = 0.02          # apex (m) per unit squared normalised distance from the neighbour
+    rotation_margin_deg: float = 1.0  # the maximal cells' flight rotation this far inside its form limit
     seed: int = 0                 # of every cell but the origin's runs
     checkpoint_every: int = 200   # simulations between a task's checkpoints
 
@@ -65,6 +68,8 @@ class GridSpec:
                              "ones scale)")
         for name in ("origin_budget", "maximal_budget", "lower_budget", "checkpoint_every"):
             integer_in(name, getattr(self, name), 1)
+        from jumpsim.optimize.request import MAX_ROTATION_MARGIN_DEG  # here: optimize imports the shipped grid
+        number_in("rotation_margin_deg", self.rotation_margin_deg, 0.0, MAX_ROTATION_MARGIN_DEG, " deg")
         if not self.origin_seeds and self.origin_start is None:
             raise ValueError("origin_seeds: at least one seed, or an origin_start")
         if self.origin_start is not None:

@@ -44,19 +44,20 @@ class Task:
     def request(self, done: dict[str, dict]) -> Request:
         """The optimization of this task, given the finished documents of its dependencies."""
         common = dict(seed=self.seed, nthread=THREADS_PER_TASK, checkpoint_every=self.spec.checkpoint_every)
+        maximal = dict(rotation_margin_deg=self.spec.rotation_margin_deg)
         if self.name == WARM:  # refining a given good jump (small steps, no restarts)
             return Request(self.squat, 100.0, budget=self.spec.origin_budget,
                            x0=Pattern.from_vector(self.spec.origin_start), x0_label="the grid's origin_start",
-                           refine=True, restarts=False, **common)
+                           refine=True, restarts=False, **maximal, **common)
         if not self.is_cell:  # an origin run: from the naive squat jump, restarting when it stalls
             return Request(self.squat, 100.0, budget=self.spec.origin_budget, x0=naive_start(),
-                           x0_label=NAIVE_LABEL, **common)
+                           x0_label=NAIVE_LABEL, **maximal, **common)
         source = self.deps[0]
         pattern = Pattern.from_dict(done[source])
         if self.height >= 100.0:  # continued from the inner neighbour, pulled towards it
             return Request(self.squat, 100.0, budget=self.spec.maximal_budget, x0=pattern, x0_label=source,
                            refine=True, anchor=pattern, anchor_label=source, pull_m=self.spec.pull_m,
-                           restarts=False, **common)
+                           restarts=False, **maximal, **common)
         # a lower cell: in its squat's maximal program, continued from the next higher height's gains
         gains = done[self.deps[1]]["provenance"].get("gains") if len(self.deps) > 1 else None
         start = None if gains is None else (gains["monoarticular"], gains["biarticular"])
