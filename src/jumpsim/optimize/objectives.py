@@ -160,6 +160,13 @@ class MaxHeight(JumpObjective):
     # stalled ones slower (bench/optimize.py, docs/optimal-jumps.md)
     restart_stall = (2000, 0.001)
 
+    def __init__(self, start, *, rotation_margin_deg: float = 0.0, **settings):
+        super().__init__(start, **settings)
+        # a margin below the flight-rotation limit: patterns interpolated between maximal jumps at the
+        # limit (the network's) turn a little more than either
+        self.limits = MAXIMAL_FORM_LIMITS | {
+            "flight_rotation_deg": MAXIMAL_FORM_LIMITS["flight_rotation_deg"] - rotation_margin_deg}
+
     def simulate(self, patterns):
         """Up to take-off only: the score needs no more, and a simulation that goes unstable later (in
         the flight) still scores its jump. First for a window that ends TAKEOFF_WINDOW_MARGIN_S after
@@ -171,13 +178,6 @@ class MaxHeight(JumpObjective):
         ends = [t.time[-1] for t in trajs if t is not None and Analysis(t, self.model).takeoff_index is not None]
         self.window_s = max(ends) + TAKEOFF_WINDOW_MARGIN_S if ends else None
         return trajs
-
-    def __init__(self, start, *, rotation_margin_deg: float = 0.0, **settings):
-        super().__init__(start, **settings)
-        # a margin below the flight-rotation limit: patterns interpolated between maximal jumps at the
-        # limit (the network's) turn a little more than either
-        self.limits = MAXIMAL_FORM_LIMITS | {
-            "flight_rotation_deg": MAXIMAL_FORM_LIMITS["flight_rotation_deg"] - rotation_margin_deg}
 
     def score_trajectory(self, traj):
         if traj is None:
