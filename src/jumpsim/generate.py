@@ -5,10 +5,11 @@
     jump.trajectory, jump.pattern, jump.summary()
 
 The height percent is of the maximal jump from that squat as the network knows it: the flight of its
-own 100 % pattern there (simulated with the requested one, in the same batch). The network's pattern
-flies close to the target; the refinement scales its amplitudes by one gain, keeping its timing,
-until the flight height is within 1 mm of the target: each round simulates two gains up to take-off
-(a secant step and a probe of the slope beside it), at most MAX_REFINEMENT_SIMULATIONS in all.
+own 100 % pattern there (simulated with the requested one, in the same batch, both whole: when the
+requested one flies within 1 mm of its target, as it mostly does, it is the answer). Otherwise the
+refinement scales its amplitudes by one gain, keeping its timing, until the flight height is within
+1 mm of the target: each round simulates two gains up to take-off (a secant step and a probe of the
+slope beside it), at most MAX_REFINEMENT_SIMULATIONS in all; then the refined jump is simulated whole.
 """
 from __future__ import annotations
 
@@ -35,7 +36,7 @@ MAX_REFINEMENT_SIMULATIONS = 8
 REFINE_TOLERANCE_M = 0.99 * TOLERANCE_M   # inside the promised 1 mm, as the optimizer searches
 SLOPE_PROBE = 0.01                        # the second gain of a round, beside the secant's
 PRIOR_EXPONENT = 1.5                      # flight ~ gain^1.5 near the network's pattern: a first slope
-FIRST_WINDOW_S = 0.52                     # the first batch's window: the grid's jumps take off by 0.51 s
+FIRST_WINDOW_S = 0.52                     # the first round's window: the grid's jumps take off by 0.51 s
 
 
 @dataclass
@@ -50,8 +51,9 @@ class GeneratedJump:
     network_flight_height_m: float   # the flight of the network's pattern before refinement
     refinement_simulations: int
     gain: float                      # the amplitude gain of the refinement (1: the network's pattern)
-    timings_s: dict                  # wall seconds of its stages: network, refine (with the first
-                                     # simulations to take-off), simulate (the whole jump)
+    timings_s: dict                  # wall seconds of its stages: network, refine (the first batch,
+                                     # whole, and the rounds to take-off), simulate (the refined jump
+                                     # whole; about 0 when the first batch's jump is the answer)
 
     def summary(self) -> dict:
         """The jump's metrics with the generator's own figures and the final pattern."""
@@ -83,9 +85,9 @@ def scaled(pattern: Pattern, gain: float) -> Pattern:
 
 class _Flights:
     """Flight heights of patterns from one start, simulated up to take-off, counted. Each batch is
-    first simulated for a window (FIRST_WINDOW_S, then the latest take-off so far plus a margin: the
-    refinement's patterns share their timing); a jump still on the ground then is simulated again for
-    the whole duration (simulate_many: the window changes only the time spent)."""
+    first simulated for a window (the latest take-off so far plus a margin, the refinement's patterns
+    sharing their timing; FIRST_WINDOW_S if none yet); a jump still on the ground then is simulated
+    again for the whole duration (simulate_many: the window changes only the time spent)."""
 
     def __init__(self, start, model, nthread):
         self.start, self.model, self.nthread, self.count = start, model, nthread, 0
@@ -94,9 +96,18 @@ class _Flights:
     def __call__(self, patterns: list[Pattern]) -> list[float]:
         trajs = simulate_many(patterns, self.start, model=self.model, nthread=self.nthread, until_takeoff=True,
                               window_s=self.window_s)
-        self.count += len(patterns)
+        return self._flights(trajs)
+
+    def whole(self, patterns: list[Pattern], duration: float) -> tuple[list[float], list[Trajectory]]:
+        """The flights and the whole jumps (for `duration`): the first batch, whose requested jump is
+        mostly on target already and then is the answer, with no simulation more."""
+        trajs = simulate_many(patterns, self.start, duration, model=self.model, nthread=self.nthread)
+        return self._flights(trajs), trajs
+
+    def _flights(self, trajs: list[Trajectory]) -> list[float]:
+        self.count += len(trajs)
         jumps = [Analysis(t, self.model) for t in trajs]
-        ends = [t.time[-1] for t, j in zip(trajs, jumps) if j.takeoff_index is not None]
+        ends = [t.time[j.takeoff_index] for t, j in zip(trajs, jumps) if j.takeoff_index is not None]
         self.window_s = max(ends) + TAKEOFF_WINDOW_MARGIN_S if ends else None
         return [j.flight_height_m for j in jumps]
 
@@ -132,15 +143,13 @@ def generate(squat_percent: float, height_percent: float, *, network: Network | 
     clock = [time.perf_counter()]
     maximal, base = network.pattern(squat, 100.0), network.pattern(squat, height)
     clock.append(time.perf_counter())
-    if height >= 100.0:
-        first = max_flight = flights([base])[0]
-    else:
-        max_flight, first = flights([maximal, base])
+    heights, whole = flights.whole([base] if height >= 100.0 else [maximal, base], duration)
+    max_flight, first = heights[0], heights[-1]
     target = height / 100.0 * max_flight
     gain, flight = _refine(base, target, first, flights) if refine else (1.0, first)
     final = scaled(base, gain)
     clock.append(time.perf_counter())
-    traj = simulate_many([final], start, duration, model=model, nthread=0)[0]
+    traj = whole[-1] if gain == 1.0 else simulate_many([final], start, duration, model=model, nthread=0)[0]
     clock.append(time.perf_counter())
     timings = dict(zip(("network", "refine", "simulate"), np.diff(clock).tolist()))
     return GeneratedJump(squat, height, final, base, traj, max_flight, target, first, flights.count, gain, timings)
