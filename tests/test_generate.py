@@ -48,6 +48,27 @@ def test_the_refinement_keeps_the_network_timing_and_the_form_limits(squat, heig
     assert all(form[k] <= limit + 0.5 for k, limit in FORM_LIMITS.items()), form
 
 
+@pytest.mark.parametrize("squat, height, refined", [(100, 80, False), (96.2, 57.5, True)])
+def test_a_jump_on_target_at_once_is_simulated_once(squat, height, refined, model, monkeypatch):
+    """The first batch is simulated whole: when the network's pattern is on target it is the answer,
+    with no simulation more; a refined jump is simulated whole once more. Either way the trajectory
+    is the final pattern's, bit for bit."""
+    import jumpsim.generate as generator
+    calls = []
+
+    def counted(*args, **kwargs):
+        calls.append(kwargs)
+        return simulate_many(*args, **kwargs)
+
+    monkeypatch.setattr(generator, "simulate_many", counted)
+    jump = generate(squat, height)
+    rounds = (jump.refinement_simulations - 2) // 2   # each two gains up to take-off
+    assert (jump.gain != 1.0) == refined and (rounds > 0) == refined
+    assert len(calls) == 1 + rounds + refined   # the first batch, the rounds, the refined jump whole
+    again = simulate_many([jump.pattern], start_state(squat, model), model=model)[0]
+    assert np.array_equal(again.qpos, jump.trajectory.qpos)
+
+
 def test_the_network_alone_is_near_its_target(jumps):
     """Network-only: within 5% of the target (the refinement then takes it to 1 mm)."""
     misses = {k: (j.network_flight_height_m - j.target_flight_height_m) / j.target_flight_height_m

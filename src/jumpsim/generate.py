@@ -24,7 +24,7 @@ from jumpsim.checks import number_in
 from jumpsim.metrics import Analysis, metrics
 from jumpsim.model import build
 from jumpsim.optimize.form import FORM_LIMITS, form_excess
-from jumpsim.optimize.objectives import TAKEOFF_WINDOW_MARGIN_S, TOLERANCE_M
+from jumpsim.optimize.objectives import TOLERANCE_M, next_window_s
 from jumpsim.ranges import HEIGHT_RANGE, SQUAT_RANGE
 from jumpsim.pattern import Pattern
 from jumpsim.pose import start_state
@@ -36,7 +36,6 @@ MAX_REFINEMENT_SIMULATIONS = 8
 REFINE_TOLERANCE_M = 0.99 * TOLERANCE_M   # inside the promised 1 mm, as the optimizer searches
 SLOPE_PROBE = 0.01                        # the second gain of a round, beside the secant's
 PRIOR_EXPONENT = 1.5                      # flight ~ gain^1.5 near the network's pattern: a first slope
-FIRST_WINDOW_S = 0.52                     # the first round's window: the grid's jumps take off by 0.51 s
 
 
 @dataclass
@@ -84,14 +83,14 @@ def scaled(pattern: Pattern, gain: float) -> Pattern:
 
 
 class _Flights:
-    """Flight heights of patterns from one start, simulated up to take-off, counted. Each batch is
-    first simulated for a window (the latest take-off so far plus a margin, the refinement's patterns
-    sharing their timing; FIRST_WINDOW_S if none yet); a jump still on the ground then is simulated
-    again for the whole duration (simulate_many: the window changes only the time spent)."""
+    """Flight heights of patterns from one start, counted: the first batch whole, each round after it up
+    to take-off, first for a window (objectives.next_window_s: the refinement's patterns share their
+    timing); a jump still on the ground then is simulated again for the whole duration (simulate_many:
+    the window changes only the time spent)."""
 
     def __init__(self, start, model, nthread):
         self.start, self.model, self.nthread, self.count = start, model, nthread, 0
-        self.window_s = FIRST_WINDOW_S
+        self.window_s = None
 
     def __call__(self, patterns: list[Pattern]) -> list[float]:
         trajs = simulate_many(patterns, self.start, model=self.model, nthread=self.nthread, until_takeoff=True,
@@ -107,8 +106,8 @@ class _Flights:
     def _flights(self, trajs: list[Trajectory]) -> list[float]:
         self.count += len(trajs)
         jumps = [Analysis(t, self.model) for t in trajs]
-        ends = [t.time[j.takeoff_index] for t, j in zip(trajs, jumps) if j.takeoff_index is not None]
-        self.window_s = max(ends) + TAKEOFF_WINDOW_MARGIN_S if ends else None
+        self.window_s = next_window_s([t.time[j.takeoff_index] for t, j in zip(trajs, jumps)
+                                       if j.takeoff_index is not None])
         return [j.flight_height_m for j in jumps]
 
 

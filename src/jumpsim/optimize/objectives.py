@@ -39,7 +39,7 @@ SEARCH_TOLERANCE_M = 0.00099  # allowed in the search: least effort lies at the 
                               # re-simulation differs in the last digits (~1e-8 m), so 10 um inside the promise
 PENALTY_PER_M = 1000.0       # 1 per mm of violation beyond the tolerance
 NO_TAKEOFF_REFERENCE_M = 3.0  # a BCM height no jump on the ground reaches (orders non-take-offs)
-TAKEOFF_WINDOW_MARGIN_S = 0.03  # MaxHeight's first window: the previous population's latest take-off + this
+TAKEOFF_WINDOW_MARGIN_S = 0.03  # a batch's first window: the previous batch's latest take-off + this
 FORM_APEX_M_PER_UNIT = 0.01    # beyond a limit, per unit (deg, mm, ms): 1 cm of apex (maximal jump)
 FORM_MISS_M_PER_UNIT = 0.001   # or 1 mm of height miss (target height)
 EFFORT_WEIGHTS = {"activation": lambda table: np.ones_like(table.f_max), "force": lambda table: table.f_max,
@@ -101,6 +101,12 @@ class Evaluation:
     flight_height_m: float
     effort: float | None = None
     form: dict | None = None  # the measures of its form, keys of FORM_LIMITS or MAXIMAL_FORM_LIMITS
+
+
+def next_window_s(takeoff_times: list[float]) -> float | None:
+    """The first simulation window of the next batch of a search: its latest take-off plus
+    TAKEOFF_WINDOW_MARGIN_S, as successive batches mostly share their timing (None: the whole duration)."""
+    return max(takeoff_times) + TAKEOFF_WINDOW_MARGIN_S if takeoff_times else None
 
 
 class JumpObjective:
@@ -175,8 +181,8 @@ class MaxHeight(JumpObjective):
         (simulate_many: the window never changes a trajectory, so neither does it a score)."""
         trajs = simulate_robust(patterns, self.start, self.duration, self.model, self.nthread, until_takeoff=True,
                                 window_s=self.window_s)
-        ends = [t.time[-1] for t in trajs if t is not None and Analysis(t, self.model).takeoff_index is not None]
-        self.window_s = max(ends) + TAKEOFF_WINDOW_MARGIN_S if ends else None
+        self.window_s = next_window_s([t.time[-1] for t in trajs
+                                       if t is not None and Analysis(t, self.model).takeoff_index is not None])
         return trajs
 
     def score_trajectory(self, traj):
