@@ -75,6 +75,17 @@ def test_flight_is_ballistic(example):
         assert np.abs(np.polyval(line, t) - pos[:, axis]).max() < 1e-4  # uniform horizontal motion
 
 
+def test_the_bcm_velocity_is_the_whole_bodys_momentum_over_its_mass(example, model):
+    """The plugin's bcm_vel (mass-weighted velocities of the bodies' centres of mass) equals MuJoCo's
+    subtree linear velocity of the root body (what the model's subtreelinvel sensor gave)."""
+    data = mujoco.MjData(model)
+    for k in range(0, len(example.time), 60):
+        data.qpos[:], data.qvel[:] = example.qpos[k], example.qvel[k]
+        mujoco.mj_forward(model, data)
+        mujoco.mj_subtreeVel(model, data)
+        np.testing.assert_allclose(example.bcm_vel[k], data.subtree_linvel[1], rtol=0, atol=1e-12)
+
+
 def test_symmetric_pattern_stays_symmetric(example, all_on, model):
     """Left and right stay mirror images: lateral BCM drift < 1 mm; the legs' angles agree to well
     under a degree (rounding differs between the mirrored sides and grows a little in contact)."""

@@ -199,12 +199,11 @@ def _trajectory(model, init, state, sensor, control, times, common) -> Trajector
     states = np.vstack([init[None, :], state[:-1]])  # row k: the state at times[k]
     act = states[:, sl["act"]]
     bcm = model.sensor("bcm_pos").adr[0]
-    vel = model.sensor("bcm_vel").adr[0]
     outputs = body_outputs(model, sensor)
     body = {f.name: getattr(outputs, f.name).copy() for f in fields(BodyOutputs)}
     body["joint_moment"] += _implicit_damping(model, states[:, sl["qvel"]], state[:, sl["qvel"]])
     return Trajectory(time=times, qpos=states[:, sl["qpos"]], qvel=states[:, sl["qvel"]],
-                      bcm_pos=sensor[:, bcm:bcm + 3], bcm_vel=sensor[:, vel:vel + 3],
+                      bcm_pos=sensor[:, bcm:bcm + 3],
                       excitation=control, activation=act[:, 0::2], fiber_length=act[:, 1::2], **body,
                       muscle_names=list(common["muscle_names"]), contact_bodies=list(common["contact_bodies"]),
                       body_mass_kg=common["body_mass_kg"], gravity=common["gravity"])

@@ -322,7 +322,7 @@ def mjcf(timestep: float = timestep_default) -> str:
     head = _mj(torso_origin + [0.0, 0.62, 0.0])
     return f"""<mujoco model="jumpsim">
   <compiler angle="radian" autolimits="false"/>
-  <option timestep="{timestep!r}" integrator="Euler" gravity="0 0 {-body['gravity']!r}">
+  <option timestep="{timestep!r}" integrator="Euler" solver="PGS" gravity="0 0 {-body['gravity']!r}">
     <flag contact="disable" island="disable"/>
   </option>
   <size memory="2M"/>
@@ -352,7 +352,6 @@ def mjcf(timestep: float = timestep_default) -> str:
   <actuator>{actuators}</actuator>
   <sensor>
     <subtreecom name="bcm_pos" body="HAT"/>
-    <subtreelinvel name="bcm_vel" body="HAT"/>
     <plugin name="body_outputs" instance="body"/>
   </sensor>
 </mujoco>
@@ -399,6 +398,7 @@ class BodyOutputs:
     muscle_moment: np.ndarray        # (..., nv) the muscles' generalized force on each DOF
     joint_moment: np.ndarray         # (..., nv) net joint moment: all applied but gravity, inertia, ground,
     #                                  with the damping at the state's velocity (Trajectory: over the step)
+    bcm_vel: np.ndarray              # (..., 3) velocity of the body centre of mass, m/s, world
 
 
 def body_outputs(model: mujoco.MjModel, sensordata: np.ndarray) -> BodyOutputs:
@@ -415,7 +415,9 @@ def body_outputs(model: mujoco.MjModel, sensordata: np.ndarray) -> BodyOutputs:
         offset, rows, cols = layout.parts[name]
         values = s[..., adr + offset:adr + offset + rows * cols]
         return values.reshape(*lead, rows, cols) if cols > 1 else values
-    return BodyOutputs(**{f.name: part(f.name) for f in fields(BodyOutputs)})
+    parts = {f.name: part(f.name) for f in fields(BodyOutputs)}
+    parts["bcm_vel"] = parts["bcm_vel"][..., 0, :]  # its one row: the whole model
+    return BodyOutputs(**parts)
 
 
 def contact_bodies(model: mujoco.MjModel) -> list[str]:

@@ -9,8 +9,9 @@
  *              actuator_force = the muscle's tendon force (reported; the muscle's actuator has a
  *              zero-gear transmission, its moments are applied in the passive stage).
  *   sensor   - "body_outputs" (JS_OUTPUTS): the ground reaction per foot and per contact body, the
- *              muscle forces and moments, and the net joint moments, which include the joint-limit
- *              forces: so the sensor is computed in the acceleration stage, after the constraint solve.
+ *              muscle forces and moments, the net joint moments, which include the joint-limit
+ *              forces (so the sensor is computed in the acceleration stage, after the constraint
+ *              solve), and the velocity of the body centre of mass.
  * Plugin state: the tangential stretch (x, y) of each contact point's friction spring.
  * Scratch per mjData (plugin_data) holds only values recomputed in every forward pass.
  * The model data come from the builder: custom numerics "jumpsim_muscles", "jumpsim_paths", sites
@@ -76,11 +77,12 @@ static void js_contact_set(js_contact* c, int k, double value) {
 /* The sensor "body_outputs": these parts in this order, each `rows x cols` numbers (row-major), the
  * rows counted per side (left, right), per contact body (in the order of their first contact site),
  * per muscle (actuator order) or per DOF. */
-enum { JS_PER_SIDE, JS_PER_CONTACT_BODY, JS_PER_MUSCLE, JS_PER_DOF, JS_NCOUNT };
+enum { JS_PER_SIDE, JS_PER_CONTACT_BODY, JS_PER_MUSCLE, JS_PER_DOF, JS_PER_MODEL, JS_NCOUNT };
 static const char* JS_ROW_KINDS[JS_NCOUNT] = {[JS_PER_SIDE] = "side", [JS_PER_CONTACT_BODY] = "contact_body",
-                                              [JS_PER_MUSCLE] = "muscle", [JS_PER_DOF] = "dof"};
+                                              [JS_PER_MUSCLE] = "muscle", [JS_PER_DOF] = "dof",
+                                              [JS_PER_MODEL] = "model"};
 enum { JS_OUT_GRF, JS_OUT_COP, JS_OUT_CONTACT_FORCE, JS_OUT_CONTACT_COP, JS_OUT_CONTACT_FREE_MOMENT,
-       JS_OUT_MUSCLE_FORCE, JS_OUT_MUSCLE_MOMENT, JS_OUT_JOINT_MOMENT, JS_NOUT };
+       JS_OUT_MUSCLE_FORCE, JS_OUT_MUSCLE_MOMENT, JS_OUT_JOINT_MOMENT, JS_OUT_BCM_VEL, JS_NOUT };
 static const struct {
   const char* name;
   int per, cols;
@@ -92,7 +94,8 @@ static const struct {
     [JS_OUT_CONTACT_FREE_MOMENT] = {"contact_free_moment", JS_PER_CONTACT_BODY, 1}, /* N m, vertical */
     [JS_OUT_MUSCLE_FORCE] = {"muscle_force", JS_PER_MUSCLE, 1},   /* tendon force, N */
     [JS_OUT_MUSCLE_MOMENT] = {"muscle_moment", JS_PER_DOF, 1},    /* the muscles' generalized force */
-    [JS_OUT_JOINT_MOMENT] = {"joint_moment", JS_PER_DOF, 1}};     /* all but gravity, inertia, ground */
+    [JS_OUT_JOINT_MOMENT] = {"joint_moment", JS_PER_DOF, 1},      /* all but gravity, inertia, ground */
+    [JS_OUT_BCM_VEL] = {"bcm_vel", JS_PER_MODEL, 3}};             /* body centre of mass, m/s, world */
 
 /* Offset of part k of the sensor (k = JS_NOUT: the sensor's size) for these counts per row kind. */
 static int js_output_offset(int k, const int count[JS_NCOUNT]) {
@@ -683,6 +686,19 @@ static void js_joint_moments(const mjModel* m, const mjData* d, const js_body* b
   }
 }
 
+/* The velocity of the body centre of mass: the bodies' COM velocities weighted by their masses (what
+ * a subtreelinvel sensor of the root body gives, without mj_subtreeVel's angular momenta of every
+ * subtree, which nothing reads). */
+static void js_bcm_velocity(const mjModel* m, const mjData* d, double v[3]) {
+  v[0] = v[1] = v[2] = 0.0;
+  for (int i = 1; i < m->nbody; i++) {
+    double vi[3];
+    js_point_velocity(m, d, i, d->xipos + 3 * i, vi);
+    for (int k = 0; k < 3; k++) v[k] += m->body_mass[i] * vi[k];
+  }
+  for (int k = 0; k < 3; k++) v[k] /= m->body_subtreemass[0];
+}
+
 /* Writes the sensor body_outputs (JS_OUTPUTS), after the constraint solve. */
 static void js_sensor(const mjModel* m, mjData* d, const js_body* b) {
   double* out = d->sensordata + b->sensor_adr;
@@ -698,6 +714,7 @@ static void js_sensor(const mjModel* m, mjData* d, const js_body* b) {
   memcpy(out + b->out_adr[JS_OUT_MUSCLE_FORCE], b->force, b->nmus * sizeof(double));
   memcpy(out + b->out_adr[JS_OUT_MUSCLE_MOMENT], b->qfrc_muscle, m->nv * sizeof(double));
   js_joint_moments(m, d, b, out + b->out_adr[JS_OUT_JOINT_MOMENT]);
+  js_bcm_velocity(m, d, out + b->out_adr[JS_OUT_BCM_VEL]);
 }
 
 static void js_compute(const mjModel* m, mjData* d, int instance, int capability_bit) {
@@ -735,6 +752,7 @@ static int js_output_counts(const mjModel* m, int instance, int count[JS_NCOUNT]
   count[JS_PER_CONTACT_BODY] = js_contact_sites(m, instance, site, side, slot, body);
   count[JS_PER_MUSCLE] = js_nmuscles(m, instance);
   count[JS_PER_DOF] = m->nv;
+  count[JS_PER_MODEL] = 1;
   return count[JS_PER_CONTACT_BODY] < 0 ? -1 : 0;
 }
 
