@@ -134,7 +134,6 @@ def simulate_many(patterns: list[Pattern], start: StartState | None = None,
     nstep = _check_duration(duration, model.opt.timestep)
     nthread = (os.cpu_count() or 1) if nthread is None else nthread
     times = np.arange(nstep) * model.opt.timestep
-    controls = np.stack([p.excitation(times, start.holding) for p in patterns])
     init = start.physics_state(model)
     first = nstep
     if until_takeoff and window_s is not None:
@@ -145,19 +144,21 @@ def simulate_many(patterns: list[Pattern], start: StartState | None = None,
     todo = list(range(len(patterns)))
     with rollout.Rollout(nthread=threads) as pool, native.timers_off():
         for steps in dict.fromkeys((first, nstep)):  # the window, then the whole duration if still needed
-            state, sensor = pool.rollout(model, datas, init[None, :], controls[todo, :steps], nstep=steps)
+            controls = np.stack([patterns[i].excitation(times[:steps], start.holding) for i in todo])
+            state, sensor = pool.rollout(model, datas, init[None, :], controls, nstep=steps)
             for j, i in enumerate(todo):
-                runs[i] = _until_takeoff(model, state[j], sensor[j]) if until_takeoff else (state[j], sensor[j])
+                run = _until_takeoff(model, state[j], sensor[j]) if until_takeoff else (state[j], sensor[j])
+                runs[i] = (*run, controls[j, :len(run[0])])
             todo = [i for i in todo if len(runs[i][0]) == steps < nstep]  # not taken off in the window
             if not todo:
                 break
-    bad = [i for i, (state, sensor) in enumerate(runs) if not _stable(init, state, sensor, model.opt.timestep)]
+    bad = [i for i, (state, sensor, _) in enumerate(runs) if not _stable(init, state, sensor, model.opt.timestep)]
     if bad:
         raise SimulationError(f"{len(bad)} simulation(s) went unstable (divergence or MuJoCo reset): "
                               f"{bad[:10]}", bad)
     common = _common_fields(model)
-    return [_trajectory(model, init, state, sensor, controls[i, :len(state)], times[:len(state)], common)
-            for i, (state, sensor) in enumerate(runs)]
+    return [_trajectory(model, init, state, sensor, control, times[:len(state)], common)
+            for state, sensor, control in runs]
 
 
 def _until_takeoff(model, state, sensor):
@@ -169,8 +170,9 @@ def _until_takeoff(model, state, sensor):
 def _stable(init, state, sensor, timestep) -> bool:
     # MuJoCo resets an unstable simulation (bad acceleration) to the model's default state: a reset
     # shows as time starting again, a divergence as non-finite numbers
+    # (a sum is finite only if every number is: one pass, no boolean array)
     clock = init[0] + timestep * np.arange(1, len(state) + 1)
-    return bool(np.isfinite(state).all() and np.isfinite(sensor).all() and np.allclose(state[:, 0], clock, atol=1e-9))
+    return bool(np.isfinite(state.sum() + sensor.sum()) and np.abs(state[:, 0] - clock).max() <= 1e-9)
 
 
 def simulate(pattern: Pattern, start: StartState | None = None, duration: float = DEFAULT_DURATION_S,
@@ -199,8 +201,9 @@ def _trajectory(model, init, state, sensor, control, times, common) -> Trajector
     states = np.vstack([init[None, :], state[:-1]])  # row k: the state at times[k]
     act = states[:, sl["act"]]
     bcm = model.sensor("bcm_pos").adr[0]
+    sensor = sensor.copy()  # one copy of its rows (not a view of the whole batch's): the fields view it
     outputs = body_outputs(model, sensor)
-    body = {f.name: getattr(outputs, f.name).copy() for f in fields(BodyOutputs)}
+    body = {f.name: getattr(outputs, f.name) for f in fields(BodyOutputs)}
     body["joint_moment"] += _implicit_damping(model, states[:, sl["qvel"]], state[:, sl["qvel"]])
     return Trajectory(time=times, qpos=states[:, sl["qpos"]], qvel=states[:, sl["qvel"]],
                       bcm_pos=sensor[:, bcm:bcm + 3],
