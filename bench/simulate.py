@@ -47,9 +47,10 @@ def builtin_model() -> mujoco.MjModel:
     xml = re.sub(r"<extension>.*?</extension>", "", xml, flags=re.S)
     xml = re.sub(r"<custom>.*?</custom>", "", xml, flags=re.S)
     xml = re.sub(r'<plugin name="body_outputs" instance="body"/>', "", xml)
-    xml = xml.replace('contact="disable" ', "")  # our other options (islands off) stay, but the solver:
-    xml = xml.replace(' solver="PGS"', "")       # MuJoCo's default (Newton) suits its contacts best
-    assert 'contact="disable"' not in xml
+    # our integrator options (explicit joint damping, constraint islands off); its contacts need the
+    # constraint solver, MuJoCo's default (Newton)
+    xml, n = re.subn(r"<flag [^>]*/>", '<flag island="disable" eulerdamp="disable"/>', xml)
+    assert n == 1 and 'solver=' not in xml
     xml = xml.replace('contype="0" conaffinity="0"/>\n    <body name="HAT"', 'contype="1" conaffinity="1"/>\n    <body name="HAT"')
     xml = xml.replace('name="floor" type="plane" size="3 3 0.1" rgba="0.8 0.85 0.9 1" contype="0" conaffinity="0"',
                       'name="floor" type="plane" size="3 3 0.1" rgba="0.8 0.85 0.9 1" contype="1" conaffinity="1"')

@@ -322,8 +322,8 @@ def mjcf(timestep: float = timestep_default) -> str:
     head = _mj(torso_origin + [0.0, 0.62, 0.0])
     return f"""<mujoco model="jumpsim">
   <compiler angle="radian" autolimits="false"/>
-  <option timestep="{timestep!r}" integrator="Euler" solver="PGS" gravity="0 0 {-body['gravity']!r}">
-    <flag contact="disable" island="disable"/>
+  <option timestep="{timestep!r}" integrator="Euler" gravity="0 0 {-body['gravity']!r}">
+    <flag contact="disable" constraint="disable" eulerdamp="disable"/>
   </option>
   <size memory="2M"/>
   <visual><global offwidth="1280" offheight="960"/></visual>

@@ -2,7 +2,7 @@
 optimal-pattern grid, trained network weights) are never used with another.
 
     model_fingerprint()   # 'a3f0...' (16 hex digits); changes with any mass, joint, muscle, path,
-                          # contact or time-step number and with the plugin's physics version,
+                          # contact, time-step or integrator option and with the plugin's physics version,
                           # not with how the figure is drawn
 """
 from __future__ import annotations
@@ -28,6 +28,7 @@ def _digest(model: mujoco.MjModel) -> str:
         h.update(name.encode())
         h.update(np.ascontiguousarray(getattr(model, name)).tobytes())
     h.update(np.array([model.opt.timestep, *model.opt.gravity]).tobytes())
+    h.update(np.array([model.opt.integrator, model.opt.disableflags, model.opt.enableflags]).tobytes())
     h.update((DATA / "contact.toml").read_bytes())  # the contact parameters, given to the plugin as text
     h.update(np.array([native.load().jumpsim_physics_version()]).tobytes())  # the plugin's equations
     return h.hexdigest()[:16]

@@ -17,7 +17,7 @@
 
 /* Raised whenever an equation or constant here changes the dynamics: results computed with another
  * version (a grid, network weights, start squats) are refused through the model fingerprint. */
-#define JS_PHYSICS_VERSION 2
+#define JS_PHYSICS_VERSION 3 /* 3: the joint stops in the plugin (jumpsim_plugin.c) */
 
 /* ---- muscle constants ---------------------------------------------------- */
 #define JS_FL_WIDTH 0.56      /* [P] eq. 1-4, width of the force-length parabola (x L_opt) */

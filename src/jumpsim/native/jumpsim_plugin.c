@@ -2,16 +2,16 @@
  *
  * One instance drives the whole body:
  *   passive  - muscle-tendon lengths and moment arms from polynomials of the leg angles, tendon
- *              forces from the muscle state, their joint moments; passive joint moments; the
- *              exponential foot-ground springs. All go to qfrc_passive. Muscle force depends only on
+ *              forces from the muscle state, their joint moments; passive joint moments and the
+ *              joint stops; the exponential foot-ground springs. All go to qfrc_passive. Then the
+ *              sensor (below), whose every part is known by then. Muscle force depends only on
  *              the state (q, L_CE, qpos), so it is known before the actuation stage.
  *   actuator - act_dot of the 26 muscles (2 states each: activation q and CE length L_CE), and
  *              actuator_force = the muscle's tendon force (reported; the muscle's actuator has a
  *              zero-gear transmission, its moments are applied in the passive stage).
  *   sensor   - "body_outputs" (JS_OUTPUTS): the ground reaction per foot and per contact body, the
- *              muscle forces and moments, the net joint moments, which include the joint-limit
- *              forces (so the sensor is computed in the acceleration stage, after the constraint
- *              solve), and the velocity of the body centre of mass.
+ *              muscle forces and moments, the net joint moments and the velocity of the body centre
+ *              of mass. The model has no constraints (its joint limits are the plugin's stops).
  * Plugin state: the tangential stretch (x, y) of each contact point's friction spring.
  * Scratch per mjData (plugin_data) holds only values recomputed in every forward pass.
  * The model data come from the builder: custom numerics "jumpsim_muscles", "jumpsim_paths", sites
@@ -131,6 +131,7 @@ typedef struct {
   js_v2* coef;                 /* per term: its coefficient, in both lanes */
   int leg_qadr[JS_NSIDE][JS_NLEG];
   int leg_dadr[JS_NSIDE][JS_NLEG];
+  int leg_jnt[JS_NSIDE][JS_NLEG];
   /* contact points, and the bodies they belong to */
   js_contact contact;
   int ncon, ncbody;
@@ -390,6 +391,7 @@ static int js_find_leg_joints(js_body* b, const mjModel* m) {
       }
       b->leg_qadr[s][j] = m->jnt_qposadr[id];
       b->leg_dadr[s][j] = m->jnt_dofadr[id];
+      b->leg_jnt[s][j] = id;
     }
   }
   return 1;
@@ -512,9 +514,30 @@ static void js_muscle_geometry(const js_body* b, const mjData* d) {
 }
 
 
-/* Passive joint moments ([R&E] hip, knee, ankle flexion; [A99] the other leg DOFs), into qfrc_passive
- * and, for the sensor, qfrc_joint. */
-static void js_passive_moments(js_body* b, mjData* d) {
+/* The stop of limited joint `jnt` at angle q, rate qdot: MuJoCo's soft joint limit, applied
+ * explicitly. Past the range, a one-sided spring-damper drives the penetration r as MuJoCo's reference
+ * acceleration does, r'' = -(2/tc) r' - r / (tc zeta)^2 (solreflimit: time constant tc, damping ratio
+ * zeta), times the DOF's inertia at qpos0 (1/dof_invweight0, the scale of MuJoCo's constraint
+ * regularization); it pushes only outwards. So the model needs no constraint solver. */
+static double js_stop_moment(const mjModel* m, int jnt, double q, double qdot) {
+  const double* range = m->jnt_range + 2 * jnt;
+  double r, rate, sign;
+  if (!m->jnt_limited[jnt]) return 0.0;
+  if (q < range[0]) {
+    r = range[0] - q, rate = -qdot, sign = 1.0;
+  } else if (q > range[1]) {
+    r = q - range[1], rate = qdot, sign = -1.0;
+  } else {
+    return 0.0;
+  }
+  double tc = m->jnt_solref[mjNREF * jnt], zeta = m->jnt_solref[mjNREF * jnt + 1];
+  double push = r / (tc * tc * zeta * zeta) + 2.0 / tc * rate;
+  return push > 0.0 ? sign * push / m->dof_invweight0[m->jnt_dofadr[jnt]] : 0.0;
+}
+
+/* Passive joint moments ([R&E] hip, knee, ankle flexion; [A99] the other leg DOFs) and the joint
+ * stops, into qfrc_passive and, for the sensor, qfrc_joint. */
+static void js_passive_moments(const mjModel* m, js_body* b, mjData* d) {
   const double deg = 180.0 / mjPI;
   for (int s = 0; s < JS_NSIDE; s++) {
     const double* q = d->qpos;
@@ -528,8 +551,10 @@ static void js_passive_moments(js_body* b, mjData* d) {
                               js_anderson_moment(JS_A99_SUBTALAR, q[qa[5]]),
                               js_anderson_moment(JS_A99_MTP, q[qa[6]])};
     for (int j = 0; j < JS_NLEG; j++) {
-      d->qfrc_passive[b->leg_dadr[s][j]] += moment[j];
-      b->qfrc_joint[b->leg_dadr[s][j]] = moment[j];
+      int v = b->leg_dadr[s][j];
+      moment[j] += js_stop_moment(m, b->leg_jnt[s][j], q[qa[j]], d->qvel[v]);
+      d->qfrc_passive[v] += moment[j];
+      b->qfrc_joint[v] = moment[j];
     }
   }
 }
@@ -607,31 +632,6 @@ static void js_contact_forces(const mjModel* m, mjData* d, js_body* b, const dou
   }
 }
 
-static void js_passive(const mjModel* m, mjData* d, int instance) {
-  js_body* b = (js_body*)d->plugin_data[instance];
-  js_muscle_geometry(b, d);
-  memset(b->qfrc_muscle, 0, m->nv * sizeof(double));
-  for (int i = 0; i < b->nmus; i++) {
-    double l_ce = d->act[b->act_adr[i] + 1];
-    /* js_tendon_force, keeping its parts: js_act_dot's fiber rate needs them at the same L_CE */
-    b->cosp[i] = js_cos_pennation(l_ce, b->mus[i].thickness);
-    b->see_rel[i] = js_tendon_force_rel(b->l_mtu[i] - l_ce * b->cosp[i], b->mus[i].l_slack);
-    double f = b->mus[i].f_max * b->see_rel[i];
-    b->force[i] = f;
-    const double* dl = b->dl_dq + i * JS_NLEG;
-    const int* da = b->leg_dadr[b->side[i]];
-    const unsigned char* angle = b->angle[b->group[i]];
-    /* only the group's angles: dL/dq is exactly 0 on the others, whose (+-0) moments change no sum */
-    for (int a = 0; a < b->nangle[b->group[i]]; a++) {
-      int j = angle[a];
-      d->qfrc_passive[da[j]] -= dl[j] * f; /* moment arm = -dL/dq */
-      b->qfrc_muscle[da[j]] -= dl[j] * f;
-    }
-  }
-  js_passive_moments(b, d);
-  js_contact_forces(m, d, b, d->plugin_state + m->plugin_stateadr[instance]);
-}
-
 static void js_act_dot(const mjModel* m, mjData* d, int instance) {
   js_body* b = (js_body*)d->plugin_data[instance];
   double dt = m->opt.timestep;
@@ -674,15 +674,14 @@ static void js_advance(const mjModel* m, mjData* d, int instance) {
 }
 
 /* The net joint moment on each DOF: everything the model applies at the joint but gravity, inertia
- * and the ground: muscles, passive joint moments, MuJoCo's joint springs and dampers, the joint-limit
- * (constraint) forces, and qfrc_actuator (zero: the muscles act in the passive stage). 0 on a free
- * joint, which has no joint to act at. */
+ * and the ground: muscles, passive joint moments and stops, MuJoCo's joint springs and dampers (the
+ * model has no constraint forces, and its actuators have zero gear). 0 on a free joint, which has no
+ * joint to act at. */
 static void js_joint_moments(const mjModel* m, const mjData* d, const js_body* b, double* out) {
   for (int v = 0; v < m->nv; v++) {
     out[v] = m->jnt_type[m->dof_jntid[v]] == mjJNT_FREE
                  ? 0.0
-                 : b->qfrc_muscle[v] + b->qfrc_joint[v] + d->qfrc_spring[v] + d->qfrc_damper[v] +
-                       d->qfrc_constraint[v] + d->qfrc_actuator[v];
+                 : b->qfrc_muscle[v] + b->qfrc_joint[v] + d->qfrc_spring[v] + d->qfrc_damper[v];
   }
 }
 
@@ -699,7 +698,7 @@ static void js_bcm_velocity(const mjModel* m, const mjData* d, double v[3]) {
   for (int k = 0; k < 3; k++) v[k] /= m->body_subtreemass[0];
 }
 
-/* Writes the sensor body_outputs (JS_OUTPUTS), after the constraint solve. */
+/* Writes the sensor body_outputs (JS_OUTPUTS). */
 static void js_sensor(const mjModel* m, mjData* d, const js_body* b) {
   double* out = d->sensordata + b->sensor_adr;
   for (int s = 0; s < JS_NSIDE; s++) {
@@ -717,13 +716,41 @@ static void js_sensor(const mjModel* m, mjData* d, const js_body* b) {
   js_bcm_velocity(m, d, out + b->out_adr[JS_OUT_BCM_VEL]);
 }
 
+static void js_passive(const mjModel* m, mjData* d, int instance) {
+  js_body* b = (js_body*)d->plugin_data[instance];
+  js_muscle_geometry(b, d);
+  memset(b->qfrc_muscle, 0, m->nv * sizeof(double));
+  for (int i = 0; i < b->nmus; i++) {
+    double l_ce = d->act[b->act_adr[i] + 1];
+    /* js_tendon_force, keeping its parts: js_act_dot's fiber rate needs them at the same L_CE */
+    b->cosp[i] = js_cos_pennation(l_ce, b->mus[i].thickness);
+    b->see_rel[i] = js_tendon_force_rel(b->l_mtu[i] - l_ce * b->cosp[i], b->mus[i].l_slack);
+    double f = b->mus[i].f_max * b->see_rel[i];
+    b->force[i] = f;
+    const double* dl = b->dl_dq + i * JS_NLEG;
+    const int* da = b->leg_dadr[b->side[i]];
+    const unsigned char* angle = b->angle[b->group[i]];
+    /* only the group's angles: dL/dq is exactly 0 on the others, whose (+-0) moments change no sum */
+    for (int a = 0; a < b->nangle[b->group[i]]; a++) {
+      int j = angle[a];
+      d->qfrc_passive[da[j]] -= dl[j] * f; /* moment arm = -dL/dq */
+      b->qfrc_muscle[da[j]] -= dl[j] * f;
+    }
+  }
+  js_passive_moments(m, b, d);
+  js_contact_forces(m, d, b, d->plugin_state + m->plugin_stateadr[instance]);
+  /* every output is known here; a sensor computed at its own stage would make MuJoCo run, for a
+   * plugin it cannot see into, mj_subtreeVel (velocity stage) or mj_rnePostConstraint (acceleration) */
+  if (b->sensor_adr >= 0) js_sensor(m, d, b);
+}
+
 static void js_compute(const mjModel* m, mjData* d, int instance, int capability_bit) {
   js_body* b = (js_body*)d->plugin_data[instance];
   if (capability_bit & mjPLUGIN_PASSIVE) js_passive(m, d, instance);
   if (capability_bit & mjPLUGIN_ACTUATOR) {
     for (int i = 0; i < b->nmus; i++) d->actuator_force[b->act_id[i]] = b->force[i];
   }
-  if ((capability_bit & mjPLUGIN_SENSOR) && b->sensor_adr >= 0) js_sensor(m, d, b);
+  /* mjPLUGIN_SENSOR: nothing left to do, js_passive wrote the sensor */
 }
 
 static int js_init(const mjModel* m, mjData* d, int instance) {
@@ -769,7 +796,7 @@ mjPLUGIN_LIB_INIT(jumpsim) {
   mjp_defaultPlugin(&p);
   p.name = "jumpsim.body";
   p.capabilityflags = mjPLUGIN_ACTUATOR | mjPLUGIN_PASSIVE | mjPLUGIN_SENSOR;
-  p.needstage = mjSTAGE_ACC; /* the joint moments include the joint-limit forces */
+  p.needstage = mjSTAGE_POS; /* js_passive writes the sensor (velocity stage): nothing is left for it */
   p.nattribute = JS_NCONTACT_PARAMS + 1;
   p.attributes = JS_ATTRIBUTES;
   p.nstate = js_nstate;
