@@ -30,7 +30,7 @@ import numpy as np
 from mujoco import rollout
 
 from jumpsim import native
-from jumpsim.model import build, mjcf, muscle_names
+from jumpsim.model import build, mjcf, muscle_names, stepped
 from jumpsim.optimize.objectives import TAKEOFF_WINDOW_MARGIN_S
 from jumpsim.pattern import Pattern
 from jumpsim.shipped import example_pattern, shipped_cell
@@ -116,8 +116,9 @@ def main() -> None:
     pattern = example_pattern()
     control = pattern.excitation(np.arange(nstep) * model.opt.timestep, start.holding)[None]
     init = start.physics_state(model)[None]
-    one = time_rollout(model, init, control, 0, args.repeats, args.timers)
-    many = time_rollout(model, init, np.repeat(control, args.batch, axis=0), cores, args.repeats, args.timers)
+    physics = stepped(model)  # what simulate_many steps
+    one = time_rollout(physics, init, control, 0, args.repeats, args.timers)
+    many = time_rollout(physics, init, np.repeat(control, args.batch, axis=0), cores, args.repeats, args.timers)
     tko_one, tko_steps = time_until_takeoff(model, start, args.batch, 1, args.repeats)
     tko_many, _ = time_until_takeoff(model, start, args.batch, cores, args.repeats)
 

@@ -86,6 +86,25 @@ def test_the_bcm_velocity_is_the_whole_bodys_momentum_over_its_mass(example, mod
         np.testing.assert_allclose(example.bcm_vel[k], data.subtree_linvel[1], rtol=0, atol=1e-12)
 
 
+def test_the_stepped_model_is_the_model_without_its_geoms_to_the_bit(example_pattern, squat, model):
+    """simulate_many steps build()'s model without its geoms (MuJoCo poses every geom at every step):
+    the same jump, bit for bit, as the model with them."""
+    from mujoco import rollout
+    from jumpsim.model import stepped
+    bare = stepped(model)
+    assert bare.ngeom == 0 and model.ngeom > 0 and stepped(bare) is bare
+    assert (bare.nq, bare.nv, bare.na, bare.nu, bare.nsensordata) == (model.nq, model.nv, model.na, model.nu,
+                                                                       model.nsensordata)
+    times = np.arange(600) * model.opt.timestep
+    control = example_pattern.excitation(times, squat.holding)[None]
+    init = squat.physics_state(model)[None]
+    with native.timers_off():
+        full = rollout.rollout(model, mujoco.MjData(model), init, control)
+        stepped_run = rollout.rollout(bare, mujoco.MjData(bare), init, control)
+    for a, b in zip(full, stepped_run):
+        assert np.array_equal(a, b)
+
+
 def test_symmetric_pattern_stays_symmetric(example, all_on, model):
     """Left and right stay mirror images: lateral BCM drift < 1 mm; the legs' angles agree to well
     under a degree (rounding differs between the mirrored sides and grows a little in contact)."""

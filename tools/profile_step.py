@@ -24,7 +24,7 @@ import numpy as np
 from mujoco import rollout
 
 from jumpsim import native
-from jumpsim.model import build
+from jumpsim.model import build, stepped
 
 NSTEP = 1200
 
@@ -70,6 +70,8 @@ def main(argv: list[str] | None = None) -> None:
     init, control = start_and_controls(model, args.start)
     if args.builtin:
         model, init = builtin(model, init)
+    else:
+        model = stepped(model)  # what simulate_many steps
     control = control[:, :min(args.steps, NSTEP)]
     data = [mujoco.MjData(model)]
     with rollout.Rollout(nthread=0) as pool, contextlib.nullcontext() if args.timers else native.timers_off():

@@ -21,7 +21,7 @@ from mujoco import rollout
 
 from jumpsim import native
 from jumpsim.checks import number_in
-from jumpsim.model import BodyOutputs, body_outputs, body_weight_n, build, contact_bodies, muscle_names
+from jumpsim.model import BodyOutputs, body_outputs, body_weight_n, build, contact_bodies, muscle_names, stepped
 from jumpsim.pattern import Pattern
 from jumpsim.pose import StartState, typical_squat
 
@@ -139,13 +139,14 @@ def simulate_many(patterns: list[Pattern], start: StartState | None = None,
     if until_takeoff and window_s is not None:
         first = min(nstep, _check_duration(window_s, model.opt.timestep))
     threads = nthread if len(patterns) > 1 else 0  # rollout's pool: 0 = the calling thread
-    datas = [mujoco.MjData(model) for _ in range(max(1, threads))]
+    physics = stepped(model)
+    datas = [mujoco.MjData(physics) for _ in range(max(1, threads))]
     runs: list = [None] * len(patterns)
     todo = list(range(len(patterns)))
     with rollout.Rollout(nthread=threads) as pool, native.timers_off():
         for steps in dict.fromkeys((first, nstep)):  # the window, then the whole duration if still needed
             controls = np.stack([patterns[i].excitation(times[:steps], start.holding) for i in todo])
-            state, sensor = pool.rollout(model, datas, init[None, :], controls, nstep=steps)
+            state, sensor = pool.rollout(physics, datas, init[None, :], controls, nstep=steps)
             for j, i in enumerate(todo):
                 run = _until_takeoff(model, state[j], sensor[j]) if until_takeoff else (state[j], sensor[j])
                 runs[i] = (*run, controls[j, :len(run[0])])

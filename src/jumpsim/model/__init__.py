@@ -10,11 +10,11 @@ model (export.osim_model): leg_geometry(side), trunk_geometry(), model_data(), s
 """
 from jumpsim.model.builder import (
     GROUPS, LEG_DOFS, SIDES, BodyOutputs, ModelError, body_outputs, body_weight_n, build, contact_bodies, describe,
-    leg_geometry, mjcf, model_data, muscle_names, segment_inertial, timestep_default, trunk_geometry,
+    leg_geometry, mjcf, model_data, muscle_names, segment_inertial, stepped, timestep_default, trunk_geometry,
 )
 from jumpsim.model.fingerprint import model_fingerprint
 from jumpsim.model.scratch import scratch_data
 
 __all__ = ["GROUPS", "LEG_DOFS", "SIDES", "BodyOutputs", "ModelError", "body_outputs", "body_weight_n", "build",
            "contact_bodies", "describe", "leg_geometry", "mjcf", "model_data", "model_fingerprint", "muscle_names",
-           "scratch_data", "segment_inertial", "timestep_default", "trunk_geometry"]
+           "scratch_data", "segment_inertial", "stepped", "timestep_default", "trunk_geometry"]

@@ -374,7 +374,29 @@ def build(timestep: float = timestep_default) -> mujoco.MjModel:
     """The compiled MuJoCo model (shared, read-only: copy it before changing fields)."""
     if not (0 < timestep <= 0.002):
         raise ValueError(f"timestep {timestep!r} s: allowed 0 < timestep <= 0.002 s")
-    return _build_cached(float(timestep))
+    model = _build_cached(float(timestep))
+    _BUILT[id(model)] = float(timestep)
+    return model
+
+
+_BUILT: dict[int, float] = {}  # build()'s models (cached for the process, so their ids stay theirs)
+
+
+@functools.cache
+def _without_geoms(timestep: float) -> mujoco.MjModel:
+    spec = mujoco.MjSpec.from_string(mjcf(timestep))
+    for geom in list(spec.geoms):
+        spec.delete(geom)
+    return spec.compile()
+
+
+def stepped(model: mujoco.MjModel) -> mujoco.MjModel:
+    """The model to step for `model`: for one that build() made, the same model without its geoms,
+    which MuJoCo poses at every step (2 % of it) and nothing the dynamics compute reads (the contact
+    is the plugin's, each body has its own inertia): the same trajectories, bit for bit. Any other
+    model as it is."""
+    timestep = _BUILT.get(id(model))
+    return model if timestep is None else _without_geoms(timestep)
 
 
 def body_weight_n(model: mujoco.MjModel) -> float:

@@ -127,8 +127,16 @@ typedef struct {
   int* term_start;             /* ngroup + 1 */
   unsigned char* nangle;       /* per group: the number of leg angles its terms have a nonzero exponent of */
   unsigned char (*angle)[JS_NLEG]; /* per group: those angles, ascending */
-  unsigned char* expo;         /* per term: the exponents of its group's angles (JS_NLEG slots) */
   js_v2* coef;                 /* per term: its coefficient, in both lanes */
+  int* term_mono;              /* per term: its monomial */
+  int* dl_start;               /* ngroup x JS_NLEG + 1: the derivative entries of group g, angle j */
+  js_v2* dl_coef;              /* per entry: exponent x coefficient of a term with that angle */
+  int* dl_mono;                /* per entry: the monomial of that term's derivative */
+  int nmono;                   /* the monomials of the leg angles any path or derivative needs: */
+  int* mono_parent;            /* monomial k is monomial mono_parent[k] times angle mono_angle[k] */
+  unsigned char* mono_angle;   /* (k = 0: the monomial 1) */
+  js_v2* mono;                 /* their values this step, both sides (lane s: side s) */
+  js_v2* mono_wrapped;         /* the same with hip flexion at a wrap angle */
   int leg_qadr[JS_NSIDE][JS_NLEG];
   int leg_dadr[JS_NSIDE][JS_NLEG];
   /* contact points, and the bodies they belong to */
@@ -175,7 +183,9 @@ static void js_free(js_body* b) {
   if (!b) return;
   free(b->mus); free(b->group); free(b->side); free(b->offset); free(b->wrap); free(b->act_id); free(b->act_adr);
   free(b->pair);
-  free(b->term_start); free(b->nangle); free(b->angle); free(b->expo); free(b->coef);
+  free(b->term_start); free(b->nangle); free(b->angle); free(b->coef); free(b->term_mono);
+  free(b->dl_start); free(b->dl_coef); free(b->dl_mono); free(b->mono_parent); free(b->mono_angle);
+  free(b->mono); free(b->mono_wrapped);
   free(b->l_mtu); free(b->dl_dq); free(b->force); free(b->cosp); free(b->see_rel); free(b->qfrc_muscle); free(b->qfrc_joint);
   free(b->chain);
   free(b);
@@ -283,7 +293,79 @@ static void js_group_angles(js_body* b, int g, const double* pd) {
   }
 }
 
-/* Each group's angles, and each term as the exponents of those angles and the coefficient. */
+/* The monomials being collected: exponents over the leg angles, and each one's parent and angle. */
+typedef struct {
+  int n, cap;
+  unsigned char (*expo)[JS_NLEG];
+  int* parent;
+  unsigned char* angle;
+} js_monomials;
+
+/* The index of the monomial with exponents e, added (after its parents) if new; -1 out of memory.
+ * Its parent lowers e's first nonzero exponent by one, so each value is one product. */
+static int js_monomial(js_monomials* ms, const unsigned char e[JS_NLEG]) {
+  for (int k = 0; k < ms->n; k++)
+    if (!memcmp(ms->expo[k], e, JS_NLEG)) return k;
+  int j = 0, parent = -1;
+  while (j < JS_NLEG && !e[j]) j++;
+  if (j < JS_NLEG) { /* not the monomial 1 (which is added first) */
+    unsigned char lower[JS_NLEG];
+    memcpy(lower, e, JS_NLEG);
+    lower[j]--;
+    if ((parent = js_monomial(ms, lower)) < 0) return -1;
+  }
+  if (ms->n == ms->cap) {
+    ms->cap = 2 * ms->cap + 16;
+    void* x = realloc(ms->expo, ms->cap * JS_NLEG);
+    if (x) ms->expo = x;
+    void* y = realloc(ms->parent, ms->cap * sizeof(int));
+    if (y) ms->parent = y;
+    void* z = realloc(ms->angle, ms->cap);
+    if (z) ms->angle = z;
+    if (!x || !y || !z) return -1;
+  }
+  memcpy(ms->expo[ms->n], e, JS_NLEG);
+  ms->parent[ms->n] = parent;
+  ms->angle[ms->n] = (unsigned char)(j < JS_NLEG ? j : 0);
+  return ms->n++;
+}
+
+/* Each term as its coefficient and monomial, each derivative dL/dq_j of a group as entries (exponent x
+ * coefficient, the monomial with q_j's exponent one lower), and the monomials' table. */
+static int js_path_terms(js_body* b, const double* pd, int nterm, js_monomials* ms) {
+  int nentry = 0;
+  const unsigned char one[JS_NLEG] = {0};
+  if (js_monomial(ms, one) != 0) return 0;
+  for (int g = 0, t = 0, pos = 1; g < b->ngroup; g++) {
+    pos++; /* past the group's term count */
+    js_group_angles(b, g, pd + pos);
+    for (int j = 0; j < JS_NLEG; j++) {
+      b->dl_start[g * JS_NLEG + j] = nentry;
+      for (int k = b->term_start[g], at = pos; k < b->term_start[g + 1]; k++, at += JS_NLEG + 1) {
+        unsigned char e[JS_NLEG];
+        for (int i = 0; i < JS_NLEG; i++) e[i] = (unsigned char)pd[at + i];
+        if (!e[j]) continue;
+        double c = e[j] * pd[at + JS_NLEG];
+        e[j]--;
+        int mono = js_monomial(ms, e);
+        if (mono < 0) return 0;
+        b->dl_coef[nentry] = (js_v2){c, c};
+        b->dl_mono[nentry++] = mono;
+      }
+    }
+    for (int k = b->term_start[g]; k < b->term_start[g + 1]; k++, t++, pos += JS_NLEG + 1) {
+      unsigned char e[JS_NLEG];
+      for (int i = 0; i < JS_NLEG; i++) e[i] = (unsigned char)pd[pos + i];
+      if ((b->term_mono[t] = js_monomial(ms, e)) < 0) return 0;
+      b->coef[t] = (js_v2){pd[pos + JS_NLEG], pd[pos + JS_NLEG]};
+    }
+  }
+  b->dl_start[b->ngroup * JS_NLEG] = nentry;
+  return 1;
+}
+
+/* The paths (jumpsim_paths): each group's angles, its terms and derivatives over a shared table of
+ * monomials. */
 static int js_read_paths(js_body* b, const mjModel* m) {
   const double* pd;
   int psize = js_numeric(m, "jumpsim_paths", &pd);
@@ -292,27 +374,40 @@ static int js_read_paths(js_body* b, const mjModel* m) {
     return 0;
   }
   int nterm = js_count_terms(b, pd, psize);
-  if (nterm < 0 || !(b->nangle = js_calloc(b->ngroup, 1, "path groups")) ||
-      !(b->angle = js_calloc(b->ngroup, JS_NLEG, "path groups")) ||
-      !(b->expo = js_calloc(nterm * JS_NLEG, 1, "path terms")) ||
-      !(b->coef = js_calloc(nterm, sizeof(js_v2), "path terms")))
-    return 0;
-  for (int g = 0, t = 0, pos = 1; g < b->ngroup; g++) {
-    pos++; /* past the group's term count */
-    js_group_angles(b, g, pd + pos);
-    for (int k = b->term_start[g]; k < b->term_start[g + 1]; k++, t++, pos += JS_NLEG + 1) {
-      for (int j = 0; j < JS_NLEG; j++) {
-        int e = (int)pd[pos + j];
-        if (e < 0 || e >= JS_MAXPOW) {
-          mju_warning("jumpsim.body: path exponent %d out of range", e);
+  if (nterm < 0) return 0;
+  for (int g = 0, pos = 1; g < b->ngroup; g++) {
+    pos++;
+    for (int k = b->term_start[g]; k < b->term_start[g + 1]; k++, pos += JS_NLEG + 1)
+      for (int j = 0; j < JS_NLEG; j++)
+        if (pd[pos + j] < 0 || pd[pos + j] >= JS_MAXPOW) {
+          mju_warning("jumpsim.body: path exponent %d out of range", (int)pd[pos + j]);
           return 0;
         }
-      }
-      for (int a = 0; a < b->nangle[g]; a++) b->expo[t * JS_NLEG + a] = (unsigned char)pd[pos + b->angle[g][a]];
-      b->coef[t] = (js_v2){pd[pos + JS_NLEG], pd[pos + JS_NLEG]};
-    }
   }
-  return 1;
+  js_monomials ms = {0};
+  int ok = (b->nangle = js_calloc(b->ngroup, 1, "path groups")) &&
+           (b->angle = js_calloc(b->ngroup, JS_NLEG, "path groups")) &&
+           (b->coef = js_calloc(nterm, sizeof(js_v2), "path terms")) &&
+           (b->term_mono = js_calloc(nterm, sizeof(int), "path terms")) &&
+           (b->dl_start = js_calloc(b->ngroup * JS_NLEG + 1, sizeof(int), "path derivatives")) &&
+           (b->dl_coef = js_calloc(nterm * JS_NLEG, sizeof(js_v2), "path derivatives")) &&
+           (b->dl_mono = js_calloc(nterm * JS_NLEG, sizeof(int), "path derivatives")) &&
+           js_path_terms(b, pd, nterm, &ms);
+  if (ok) {
+    b->nmono = ms.n;
+    ok = (b->mono_parent = js_calloc(ms.n, sizeof(int), "path monomials")) &&
+         (b->mono_angle = js_calloc(ms.n, 1, "path monomials")) &&
+         (b->mono = js_calloc(ms.n, sizeof(js_v2), "path monomials")) &&
+         (b->mono_wrapped = js_calloc(ms.n, sizeof(js_v2), "path monomials"));
+  }
+  if (ok) {
+    memcpy(b->mono_parent, ms.parent, ms.n * sizeof(int));
+    memcpy(b->mono_angle, ms.angle, ms.n);
+  } else {
+    mju_warning("jumpsim.body: out of memory for the path monomials");
+  }
+  free(ms.expo); free(ms.parent); free(ms.angle);
+  return ok;
 }
 
 /* The plugin's actuators, in order: one per muscle record, each with the 2 states (q, L_CE). */
@@ -423,14 +518,10 @@ static js_body* js_create(const mjModel* m, int instance) {
   return NULL;
 }
 
-/* A leg angle's powers, both sides at once (lane s: side s): row[e + 1] = x^e, and row[0] = 1, the
- * power of a derivative's x^(e - 1) for an angle with e = 0 in a term (multiplied by e = 0). */
-#define JS_ROW (JS_MAXPOW + 1)
-static const js_v2 JS_EXPONENT[JS_MAXPOW] = {{0, 0}, {1, 1}, {2, 2}, {3, 3}, {4, 4}, {5, 5}, {6, 6}, {7, 7}, {8, 8}};
-_Static_assert(JS_MAXPOW == 9, "JS_EXPONENT lists the exponents 0 .. JS_MAXPOW - 1");
-static void js_powers(js_v2 x, js_v2 row[JS_ROW]) {
-  row[0] = row[1] = (js_v2){1.0, 1.0};
-  for (int e = 2; e < JS_ROW; e++) row[e] = row[e - 1] * x;
+/* The monomials' values at the leg angles q (both sides), each its parent's times one angle. */
+static void js_eval_monomials(const js_body* b, const js_v2 q[JS_NLEG], js_v2* mono) {
+  mono[0] = (js_v2){1.0, 1.0};
+  for (int k = 1; k < b->nmono; k++) mono[k] = mono[b->mono_parent[k]] * q[b->mono_angle[k]];
 }
 
 /* A lane's value of a per-muscle number (`none` for an empty lane). */
@@ -438,79 +529,58 @@ static js_v2 js_lanes(const js_pair* pr, const double* per_muscle, double none) 
   return (js_v2){pr->mus[0] >= 0 ? per_muscle[pr->mus[0]] : none, pr->mus[1] >= 0 ? per_muscle[pr->mus[1]] : none};
 }
 
-/* Adds the terms t0..t1 of a path in n angles (row[a]: the powers of the a-th) to len and dl[a]:
- * L = sum_t c_t prod_a q_a^e_a, each term's derivatives from prefix/suffix products of its factors, so no
- * division by an angle that may be zero. An angle a term lacks has the factor 1 and adds e = 0 times a
- * finite number to dl, exactly nothing: the same sums as over the term's own angles only. Inlined for
- * each n, so that the loops unroll and dl stays in registers. */
-static inline __attribute__((always_inline)) void js_terms(const js_body* b, int t0, int t1, const int n,
-                                                          const js_v2* const* row, js_v2* len, js_v2* dl) {
-  for (int t = t0; t < t1; t++) {
-    const unsigned char* e = b->expo + t * JS_NLEG;
-    js_v2 f[JS_NLEG], prefix[JS_NLEG + 1];
-    prefix[0] = b->coef[t];
-#pragma GCC unroll 7
-    for (int a = 0; a < n; a++) {
-      f[a] = row[a][e[a] + 1];
-      prefix[a + 1] = prefix[a] * f[a];
-    }
-    *len += prefix[n];
-    js_v2 suffix = {1.0, 1.0};
-#pragma GCC unroll 7
-    for (int a = n - 1; a >= 0; a--) {
-      dl[a] += prefix[a] * suffix * JS_EXPONENT[e[a]] * row[a][e[a]];
-      suffix *= f[a];
-    }
+/* sum_k coef[k] mono[index[k]] over k0..k1, in two interleaved partial sums (a chain of additions
+ * waits on each one's latency; two chains run side by side). */
+static js_v2 js_dot(const js_v2* coef, const int* index, int k0, int k1, const js_v2* mono) {
+  js_v2 even = {0.0, 0.0}, odd = {0.0, 0.0};
+  int k = k0;
+  for (; k + 1 < k1; k += 2) {
+    even += coef[k] * mono[index[k]];
+    odd += coef[k + 1] * mono[index[k + 1]];
   }
+  if (k < k1) even += coef[k] * mono[index[k]];
+  return even + odd;
 }
 
-/* Length and dL/dq (leg angle order) of one pair's path: offset + its group's polynomial. Beyond its wrap
- * angle of hip flexion q_w a path wraps over the bone: L = L(q_w) + dL/dq(q_w) (q - q_w), a constant
- * moment arm (pw: the leg angles' powers). */
-static void js_pair_path(const js_body* b, const js_pair* pr, const js_v2 pw[JS_NLEG][JS_ROW], js_v2* len,
-                         js_v2 dl[JS_NLEG]) {
-  const int g = pr->group, n = b->nangle[g];
-  const js_v2* row[JS_NLEG];
-  for (int a = 0; a < n; a++) row[a] = pw[b->angle[g][a]];
-  js_v2 wrap = js_lanes(pr, b->wrap, 1e9), past = pw[0][2] - wrap;
-  js_v2 wrapped[JS_ROW]; /* hip flexion's powers at the wrap angle in a lane past it */
-  if ((past[0] > 0.0 || past[1] > 0.0) && n > 0 && b->angle[g][0] == 0) {
-    js_powers((js_v2){past[0] > 0.0 ? wrap[0] : pw[0][2][0], past[1] > 0.0 ? wrap[1] : pw[0][2][1]}, wrapped);
-    row[0] = wrapped;
-  }
-  js_v2 sum[JS_NLEG] = {{0.0, 0.0}};
-  *len = js_lanes(pr, b->offset, 0.0);
-  switch (n) {
-    case 1: js_terms(b, b->term_start[g], b->term_start[g + 1], 1, row, len, sum); break;
-    case 2: js_terms(b, b->term_start[g], b->term_start[g + 1], 2, row, len, sum); break;
-    case 3: js_terms(b, b->term_start[g], b->term_start[g + 1], 3, row, len, sum); break;
-    case 4: js_terms(b, b->term_start[g], b->term_start[g + 1], 4, row, len, sum); break;
-    case 5: js_terms(b, b->term_start[g], b->term_start[g + 1], 5, row, len, sum); break;
-    case 6: js_terms(b, b->term_start[g], b->term_start[g + 1], 6, row, len, sum); break;
-    case 7: js_terms(b, b->term_start[g], b->term_start[g + 1], 7, row, len, sum); break;
-    default: break; /* no angle: a constant length */
-  }
-  for (int j = 0; j < JS_NLEG; j++) dl[j] = (js_v2){0.0, 0.0};
-  for (int a = 0; a < n; a++) dl[b->angle[g][a]] = sum[a];
-  if (row[0] == wrapped) *len += dl[0] * (js_v2){past[0] > 0.0 ? past[0] : 0.0, past[1] > 0.0 ? past[1] : 0.0};
+/* Length and dL/dq (leg angle order) of one pair's path at the monomials' values: offset + its
+ * group's polynomial, L = sum_t c_t prod_j q_j^e_tj, and its derivatives. */
+static void js_pair_polynomial(const js_body* b, const js_pair* pr, const js_v2* mono, js_v2* len,
+                               js_v2 dl[JS_NLEG]) {
+  const int g = pr->group;
+  *len = js_lanes(pr, b->offset, 0.0) + js_dot(b->coef, b->term_mono, b->term_start[g], b->term_start[g + 1], mono);
+  const int* start = b->dl_start + g * JS_NLEG;
+  for (int j = 0; j < JS_NLEG; j++) dl[j] = js_dot(b->dl_coef, b->dl_mono, start[j], start[j + 1], mono);
 }
 
-/* Muscle-tendon lengths and dL/dq of every muscle from its group's polynomial in the leg angles. */
-static void js_muscle_geometry(const js_body* b, const mjData* d) {
-  js_v2 pw[JS_NLEG][JS_ROW];
-  for (int j = 0; j < JS_NLEG; j++) js_powers((js_v2){d->qpos[b->leg_qadr[0][j]], d->qpos[b->leg_qadr[1][j]]}, pw[j]);
+/* Muscle-tendon lengths and dL/dq of every muscle from its group's polynomial in the leg angles.
+ * Beyond its wrap angle of hip flexion q_w a path wraps over the bone: L = L(q_w) + dL/dq(q_w) (q - q_w),
+ * a constant moment arm (the polynomial at q_w, in a lane past it). */
+static void js_muscle_geometry(js_body* b, const mjData* d) {
+  js_v2 q[JS_NLEG];
+  for (int j = 0; j < JS_NLEG; j++) q[j] = (js_v2){d->qpos[b->leg_qadr[0][j]], d->qpos[b->leg_qadr[1][j]]};
+  js_eval_monomials(b, q, b->mono);
   for (int k = 0; k < b->npair; k++) {
-    js_v2 len, dl[JS_NLEG];
-    js_pair_path(b, &b->pair[k], pw, &len, dl);
+    const js_pair* pr = &b->pair[k];
+    js_v2 len, dl[JS_NLEG], wrap = js_lanes(pr, b->wrap, 1e9), past = q[0] - wrap;
+    int g = pr->group, wraps = (past[0] > 0.0 || past[1] > 0.0) && b->nangle[g] > 0 && b->angle[g][0] == 0;
+    if (wraps) {
+      js_v2 at[JS_NLEG];
+      memcpy(at, q, sizeof(at));
+      at[0] = (js_v2){past[0] > 0.0 ? wrap[0] : q[0][0], past[1] > 0.0 ? wrap[1] : q[0][1]};
+      js_eval_monomials(b, at, b->mono_wrapped);
+      js_pair_polynomial(b, pr, b->mono_wrapped, &len, dl);
+      len += dl[0] * (js_v2){past[0] > 0.0 ? past[0] : 0.0, past[1] > 0.0 ? past[1] : 0.0};
+    } else {
+      js_pair_polynomial(b, pr, b->mono, &len, dl);
+    }
     for (int s = 0; s < JS_NSIDE; s++) {
-      int i = b->pair[k].mus[s];
+      int i = pr->mus[s];
       if (i < 0) continue;
       b->l_mtu[i] = len[s];
       for (int j = 0; j < JS_NLEG; j++) b->dl_dq[i * JS_NLEG + j] = dl[j][s];
     }
   }
 }
-
 
 /* Passive joint moments ([R&E] hip, knee, ankle flexion; [A99] the other leg DOFs), into qfrc_passive
  * and, for the sensor, qfrc_joint. */
