@@ -137,3 +137,25 @@ def test_exponential_contact_spring():
     assert lib.jumpsim_contact_normal(params, 0.0, 0.0) == pytest.approx(d1 * math.exp(d2 * d0))
     assert lib.jumpsim_contact_normal(params, 0.0, -0.5) == pytest.approx(d1 * math.exp(d2 * d0) * 1.25)
     assert lib.jumpsim_contact_normal(params, 0.0, 10.0) == 0.0  # never pulls
+
+
+def test_a_joint_stop_is_mujocos_soft_limit_applied_explicitly(model):
+    """Past its range a joint's stop drives the penetration r as MuJoCo's soft limit's reference
+    acceleration, r'' = -(2/tc) r' - r / (tc zeta)^2 (its solreflimit), times the DOF's inertia at
+    qpos0; nothing inside the range, and it never pulls the joint further out."""
+    import ctypes
+    import mujoco
+    lib = native.load()
+    address = ctypes.c_void_p(model._address)
+    knee = model.joint("knee_angle_r").id
+    lo, hi = model.jnt_range[knee]
+    tc, zeta = model.jnt_solref[knee]
+    inertia = 1.0 / model.dof_invweight0[model.jnt_dofadr[knee]]
+    assert model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_CONSTRAINT  # the stops are all there is
+    assert lib.jumpsim_stop_moment(address, knee, 0.5 * (lo + hi), 5.0) == 0.0
+    assert lib.jumpsim_stop_moment(address, knee, hi - 1e-9, 50.0) == 0.0
+    r, rate = 0.01, 0.5  # 0.57 deg into hyperextension, going further
+    expected = -inertia * (r / (tc * zeta) ** 2 + 2.0 / tc * rate)
+    assert lib.jumpsim_stop_moment(address, knee, hi + r, rate) == pytest.approx(expected, rel=1e-12)
+    assert lib.jumpsim_stop_moment(address, knee, lo - r, -rate) == pytest.approx(-expected, rel=1e-12)
+    assert lib.jumpsim_stop_moment(address, knee, hi + r, -10.0) == 0.0  # leaving fast: no pull inwards

@@ -49,10 +49,9 @@ class Trajectory:
     force at the centre of pressure plus the free moment is the ground's load exactly.
 
     joint_moment is the net generalized force the model applied at each joint over the step from row k
-    to k + 1: muscles, passive joint moments, the stabilizer springs, joint damping and joint-limit
-    forces (everything but gravity, inertia and the ground: what inverse dynamics recovers); 0 on the
-    free root's 6 DOFs. The damping is -B qvel[k+1], as MuJoCo's Euler integrator applies it
-    (implicitly), so the recorded motion obeys M(q) (qvel[k+1] - qvel[k]) / h + bias(q, qvel) =
+    to k + 1: muscles, passive joint moments, joint stops, the stabilizer springs and joint damping
+    (everything but gravity, inertia and the ground: what inverse dynamics recovers); 0 on the free
+    root's 6 DOFs. So the recorded motion obeys M(q) (qvel[k+1] - qvel[k]) / h + bias(q, qvel) =
     joint_moment + J^T (the contact bodies' forces at their centres of pressure and free moments)."""
     time: np.ndarray                 # (n,)
     qpos: np.ndarray                 # (n, nq)
@@ -182,15 +181,6 @@ def simulate(pattern: Pattern, start: StartState | None = None, duration: float 
     return simulate_many([pattern], start, duration, model=model)[0]
 
 
-def _implicit_damping(model, qvel, qvel_next) -> np.ndarray:
-    """The joint damping MuJoCo's Euler integrator applies over each step beyond the sensor's
-    -B qvel[k]: it integrates damping implicitly, (M + h B) qacc = f, which applies -B qvel[k+1]."""
-    off = mujoco.mjtDisableBit.mjDSBL_EULERDAMP | mujoco.mjtDisableBit.mjDSBL_DAMPER
-    if model.opt.integrator != mujoco.mjtIntegrator.mjINT_EULER or model.opt.disableflags & off:
-        return np.zeros_like(qvel)
-    return -model.dof_damping * (qvel_next - qvel)
-
-
 def _common_fields(model) -> dict:
     """The Trajectory fields that are the same for every simulation of `model`."""
     return {"muscle_names": muscle_names(), "contact_bodies": contact_bodies(model),
@@ -205,7 +195,6 @@ def _trajectory(model, init, state, sensor, control, times, common) -> Trajector
     sensor = sensor.copy()  # one copy of its rows (not a view of the whole batch's): the fields view it
     outputs = body_outputs(model, sensor)
     body = {f.name: getattr(outputs, f.name) for f in fields(BodyOutputs)}
-    body["joint_moment"] += _implicit_damping(model, states[:, sl["qvel"]], state[:, sl["qvel"]])
     return Trajectory(time=times, qpos=states[:, sl["qpos"]], qvel=states[:, sl["qvel"]],
                       bcm_pos=sensor[:, bcm:bcm + 3],
                       excitation=control, activation=act[:, 0::2], fiber_length=act[:, 1::2], **body,

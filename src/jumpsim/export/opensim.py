@@ -16,7 +16,7 @@ vertical through that point, so only ground_torque_y, the vertical, is nonzero).
 Without contact force, point and torque are 0.
 
 Joint moments (joint_moments.sto): <coordinate>_moment (N m) or _force (N) for every coordinate but
-the locked lumbar ones: the muscles', passive, stiffness, damping and joint-limit moments that jumpsim
+the locked lumbar ones: the muscles', passive, stiffness, damping and joint-stop moments that jumpsim
 applied (Trajectory.joint_moment). The pelvis columns are 0: jumpsim applies nothing at the root, so
 they are what OpenSim's residuals should be.
 """

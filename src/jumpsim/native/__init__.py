@@ -38,6 +38,7 @@ _SIGNATURES = {
     "jumpsim_contact_normal": [ctypes.POINTER(ctypes.c_double), ctypes.c_double, ctypes.c_double],
     "jumpsim_minimal_activation": [],
     "jumpsim_physics_version": [],
+    "jumpsim_stop_moment": [ctypes.c_void_p, ctypes.c_int, ctypes.c_double, ctypes.c_double],
     "jumpsim_tendon_force": [ctypes.POINTER(ctypes.c_double), ctypes.c_double, ctypes.c_double],
     "jumpsim_fiber_rate": [ctypes.POINTER(ctypes.c_double)] + [ctypes.c_double] * 3,
     "jumpsim_equilibrium_fiber_length": [ctypes.POINTER(ctypes.c_double), ctypes.c_double, ctypes.c_double],

@@ -931,6 +931,7 @@ double jumpsim_re_knee(double tH, double tK, double tA) { return js_re_knee(tH, 
 double jumpsim_re_ankle(double tA, double tK) { return js_re_ankle(tA, tK); }
 double jumpsim_minimal_activation(void) { return JS_Q_MIN; }
 double jumpsim_physics_version(void) { return JS_PHYSICS_VERSION; }
+double jumpsim_stop_moment(const mjModel* m, int jnt, double q, double qdot) { return js_stop_moment(m, jnt, q, qdot); }
 
 /* params: the contact parameters in the order of jumpsim_layout_contact_parameter */
 double jumpsim_contact_normal(const double* params, double pz, double vz) {
