@@ -48,11 +48,15 @@ def test_the_refinement_keeps_the_network_timing_and_the_form_limits(squat, heig
     assert all(form[k] <= limit + 0.5 for k, limit in FORM_LIMITS.items()), form
 
 
-@pytest.mark.parametrize("squat, height, refined", [(100, 80, False), (96.2, 57.5, True)])
-def test_a_jump_on_target_at_once_is_simulated_once(squat, height, refined, model, monkeypatch):
+# inputs spread over both ranges, between the grid's cells: some on target at once, some not
+BETWEEN_CELLS = [(100, 80), (96.2, 57.5), (87.5, 62.5), (112.5, 72.5), (121.0, 55.0), (83.0, 90.0), (107.5, 67.5)]
+
+
+@pytest.mark.parametrize("refined", [False, True])
+def test_a_jump_on_target_at_once_is_simulated_once(refined, model, monkeypatch):
     """The first batch is simulated whole: when the network's pattern is on target it is the answer,
     with no simulation more; a refined jump is simulated whole once more. Either way the trajectory
-    is the final pattern's, bit for bit."""
+    is the final pattern's, bit for bit. (On the first input that is, or is not, refined.)"""
     import jumpsim.generate as generator
     calls = []
 
@@ -61,7 +65,13 @@ def test_a_jump_on_target_at_once_is_simulated_once(squat, height, refined, mode
         return simulate_many(*args, **kwargs)
 
     monkeypatch.setattr(generator, "simulate_many", counted)
-    jump = generate(squat, height)
+    for squat, height in BETWEEN_CELLS:
+        calls.clear()
+        jump = generate(squat, height)
+        if (jump.gain != 1.0) == refined:
+            break
+    else:
+        pytest.fail(f"none of {BETWEEN_CELLS} is {'' if refined else 'not '}refined")
     rounds = (jump.refinement_simulations - 2) // 2   # each two gains up to take-off
     assert (jump.gain != 1.0) == refined and (rounds > 0) == refined
     assert len(calls) == 1 + rounds + refined   # the first batch, the rounds, the refined jump whole
