@@ -149,7 +149,7 @@ def simulate_many(patterns: list[Pattern], start: StartState | None = None,
             state, sensor = pool.rollout(physics, datas, init[None, :], controls, nstep=steps)
             for j, i in enumerate(todo):
                 run = _until_takeoff(model, state[j], sensor[j]) if until_takeoff else (state[j], sensor[j])
-                runs[i] = (*run, controls[j, :len(run[0])])
+                runs[i] = (*run, controls[j, :len(run[0])].copy())  # its own rows, not the batch's
             todo = [i for i in todo if len(runs[i][0]) == steps < nstep]  # not taken off in the window
             if not todo:
                 break
