@@ -8,7 +8,7 @@ import sys
 import numpy as np
 import pytest
 
-from jumpsim.generate import MAX_REFINEMENT_SIMULATIONS, generate, load_network
+from jumpsim.generate import MAX_FORM_SIMULATIONS, MAX_REFINEMENT_SIMULATIONS, ROTATION_BAND_DEG, generate, load_network
 from jumpsim.metrics import Analysis
 from jumpsim.optimize.form import FORM_LIMITS
 from jumpsim.optimize.objectives import TOLERANCE_M
@@ -47,6 +47,27 @@ def test_the_refinement_keeps_the_network_timing_and_the_form_limits(squat, heig
     form = jump.summary()["form"]
     assert all(form[k] <= limit + 0.5 for k, limit in FORM_LIMITS.items()), form
 
+
+
+def test_a_maximal_jump_that_turns_too_much_is_scaled_down_to_the_rotation_limit(model, monkeypatch):
+    """Where the network's 100 % pattern turns more in flight than the form limit, the maximal jump is
+    that pattern scaled down until it turns within ROTATION_BAND_DEG under the limit, and the other
+    heights are percent of its flight. (Made so at 100 % squat by lowering the limit 1 deg under what
+    the network's pattern turns there.)"""
+    squat = 100.0
+    own = simulate_many([load_network().pattern(squat, 100.0)], start_state(squat, model), model=model)[0]
+    own = Analysis(own, model)
+    limit = own.flight_rotation_deg - 1.0
+    monkeypatch.setitem(FORM_LIMITS, "flight_rotation_deg", limit)
+    maximal = generate(squat, 100.0)
+    turned = Analysis(maximal.trajectory, model)
+    assert limit - ROTATION_BAND_DEG <= turned.flight_rotation_deg <= limit
+    assert maximal.gain < 1.0 and np.array_equal(maximal.pattern.onset, maximal.network_pattern.onset)
+    assert turned.flight_height_m == maximal.max_flight_height_m < own.flight_height_m - 0.002
+    assert maximal.refinement_simulations <= 1 + MAX_FORM_SIMULATIONS
+    lower = generate(squat, 80.0)
+    assert lower.max_flight_height_m == maximal.max_flight_height_m
+    assert abs(Analysis(lower.trajectory, model).flight_height_m - 0.8 * maximal.max_flight_height_m) <= TOLERANCE_M
 
 # inputs spread over both ranges, between the grid's cells: some on target at once, some not
 BETWEEN_CELLS = [(100, 80), (96.2, 57.5), (87.5, 62.5), (112.5, 72.5), (121.0, 55.0), (83.0, 90.0), (107.5, 67.5)]

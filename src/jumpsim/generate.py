@@ -10,6 +10,11 @@ requested one flies within 1 mm of its target, as it mostly does, it is the answ
 refinement scales its amplitudes by one gain, keeping its timing, until the flight height is within
 1 mm of the target: each round simulates two gains up to take-off (a secant step and a probe of the
 slope beside it), at most MAX_REFINEMENT_SIMULATIONS in all; then the refined jump is simulated whole.
+
+The maximal jump keeps the form limit on flight rotation too: between the grid's maximal cells the
+network's 100 % pattern can turn a few tenths of a degree more than the limit, although no cell does.
+There the maximal jump is that pattern scaled down by the same kind of rounds (the rotation is known
+at take-off) until it turns within ROTATION_BAND_DEG under the limit, and its flight is the maximum.
 """
 from __future__ import annotations
 
@@ -33,9 +38,13 @@ from jumpsim.simulate import DEFAULT_DURATION_S, Trajectory, simulate_many
 from jumpsim.train.network import Network
 
 MAX_REFINEMENT_SIMULATIONS = 8
+MAX_FORM_SIMULATIONS = 4                  # the rounds that keep the maximal jump's flight rotation
 REFINE_TOLERANCE_M = 0.99 * TOLERANCE_M   # inside the promised 1 mm, as the optimizer searches
+ROTATION_BAND_DEG = 0.5                   # a maximal jump scaled down turns this close under the limit
 SLOPE_PROBE = 0.01                        # the second gain of a round, beside the secant's
-PRIOR_EXPONENT = 1.5                      # flight ~ gain^1.5 near the network's pattern: a first slope
+# first slopes, measure ~ gain^exponent near the network's pattern (tools/refinement_slopes.py)
+FLIGHT_EXPONENT = 2.3
+ROTATION_EXPONENT = 5.0
 
 
 @dataclass
@@ -82,51 +91,79 @@ def scaled(pattern: Pattern, gain: float) -> Pattern:
     return Pattern(pattern.onset, pattern.offset, np.clip(pattern.magnitude * gain, 0.0, 1.0))
 
 
-class _Flights:
-    """Flight heights of patterns from one start, counted: the first batch whole, each round after it up
-    to take-off, first for a window (objectives.next_window_s: the refinement's patterns share their
-    timing); a jump still on the ground then is simulated again for the whole duration (simulate_many:
-    the window changes only the time spent)."""
+class _Jumps:
+    """Jumps of patterns from one start, counted and analysed: the first batch whole, each round after
+    it up to take-off, first for a window (objectives.next_window_s: the refinement's patterns share
+    their timing); a jump still on the ground then is simulated again for the whole duration
+    (simulate_many: the window changes only the time spent)."""
 
     def __init__(self, start, model, nthread):
         self.start, self.model, self.nthread, self.count = start, model, nthread, 0
         self.window_s = None
 
-    def __call__(self, patterns: list[Pattern]) -> list[float]:
+    def __call__(self, patterns: list[Pattern]) -> list[Analysis]:
         trajs = simulate_many(patterns, self.start, model=self.model, nthread=self.nthread, until_takeoff=True,
                               window_s=self.window_s)
-        return self._flights(trajs)
+        return self._analysed(trajs)
 
-    def whole(self, patterns: list[Pattern], duration: float) -> tuple[list[float], list[Trajectory]]:
-        """The flights and the whole jumps (for `duration`): the first batch, whose requested jump is
-        mostly on target already and then is the answer, with no simulation more."""
-        trajs = simulate_many(patterns, self.start, duration, model=self.model, nthread=self.nthread)
-        return self._flights(trajs), trajs
+    def whole(self, patterns: list[Pattern], duration: float) -> list[Analysis]:
+        """The whole jumps (for `duration`): the first batch, whose requested jump is mostly on target
+        already and then is the answer, with no simulation more."""
+        return self._analysed(simulate_many(patterns, self.start, duration, model=self.model,
+                                            nthread=self.nthread))
 
-    def _flights(self, trajs: list[Trajectory]) -> list[float]:
+    def _analysed(self, trajs: list[Trajectory]) -> list[Analysis]:
         self.count += len(trajs)
         jumps = [Analysis(t, self.model) for t in trajs]
         self.window_s = next_window_s([t.time[j.takeoff_index] for t, j in zip(trajs, jumps)
                                        if j.takeoff_index is not None])
-        return [j.flight_height_m for j in jumps]
+        return jumps
 
 
-def _refine(base: Pattern, target: float, first: float, flights: _Flights) -> tuple[float, float]:
-    """The gain whose scaled pattern flies within REFINE_TOLERANCE_M of target, and its flight
-    (the nearest found if the budget ends first)."""
-    points = [(1.0, first)]
-    slope = PRIOR_EXPONENT * max(first, 1e-3)
-    while flights.count + 2 <= MAX_REFINEMENT_SIMULATIONS:
-        g_best, f_best = min(points, key=lambda p: abs(p[1] - target))
-        if abs(f_best - target) <= REFINE_TOLERANCE_M:
-            break
-        guess = float(np.clip(g_best + (target - f_best) / slope, 0.05, 2.0))
-        probe = guess + (SLOPE_PROBE if target > f_best else -SLOPE_PROBE)
-        f_guess, f_probe = flights([scaled(base, guess), scaled(base, probe)])
-        points += [(guess, f_guess), (probe, f_probe)]
-        if f_probe != f_guess:
-            slope = max((f_probe - f_guess) / (probe - guess), 1e-3)
-    return min(points, key=lambda p: abs(p[1] - target))
+def _solve_gain(measure, target: float, tolerance: float, points: list, exponent: float,
+                budget: int) -> tuple[float, float]:
+    """The gain whose measure(gains) is within tolerance of target, by secant rounds of two gains (a
+    step from the nearest point so far and a probe of the slope beside it), with at most `budget`
+    simulations; `points` are (gain, measure) already known, the first at gain 1, where the measure
+    is taken to grow as gain^exponent. Returns the nearest (gain, measure) found."""
+    slope = exponent * max(points[0][1], 1e-3)
+    while True:
+        g_best, v_best = min(points, key=lambda p: abs(p[1] - target))
+        if abs(v_best - target) <= tolerance or budget < 2:
+            return g_best, v_best
+        guess = float(np.clip(g_best + (target - v_best) / slope, 0.05, 2.0))
+        probe = guess + (SLOPE_PROBE if target > v_best else -SLOPE_PROBE)
+        v_guess, v_probe = measure([guess, probe])
+        budget -= 2
+        points += [(guess, v_guess), (probe, v_probe)]
+        if v_probe != v_guess:
+            slope = max((v_probe - v_guess) / (probe - guess), 1e-3)
+
+
+def _flight_refined(base: Pattern, target: float, points: list, jumps: _Jumps,
+                    budget: int) -> tuple[float, float]:
+    """The gain whose scaled base flies within REFINE_TOLERANCE_M of target, and its flight."""
+    def flights(gains):
+        return [j.flight_height_m for j in jumps([scaled(base, g) for g in gains])]
+    return _solve_gain(flights, target, REFINE_TOLERANCE_M, points, FLIGHT_EXPONENT, budget)
+
+
+def _maximal(maximal: Pattern, first: Analysis, jumps: _Jumps) -> tuple[float, float]:
+    """The gain of the network's 100 % pattern that keeps the flight-rotation limit (1 when it does
+    already) and its flight height: the maximal jump from this start."""
+    limit = FORM_LIMITS["flight_rotation_deg"]
+    if first.flight_rotation_deg <= limit:
+        return 1.0, first.flight_height_m
+    seen = {1.0: first}
+
+    def rotations(gains):
+        found = jumps([scaled(maximal, g) for g in gains])
+        seen.update(zip(gains, found))
+        return [j.flight_rotation_deg for j in found]
+    half = ROTATION_BAND_DEG / 2
+    gain, _ = _solve_gain(rotations, limit - half, half, [(1.0, first.flight_rotation_deg)],
+                          ROTATION_EXPONENT, MAX_FORM_SIMULATIONS)
+    return gain, seen[gain].flight_height_m
 
 
 def generate(squat_percent: float, height_percent: float, *, network: Network | None = None, refine: bool = True,
@@ -138,17 +175,20 @@ def generate(squat_percent: float, height_percent: float, *, network: Network | 
     network = network or load_network()
     model = build()
     start = start_state(squat, model)
-    flights = _Flights(start, model, nthread)
+    jumps = _Jumps(start, model, nthread)
     clock = [time.perf_counter()]
     maximal, base = network.pattern(squat, 100.0), network.pattern(squat, height)
     clock.append(time.perf_counter())
-    heights, whole = flights.whole([base] if height >= 100.0 else [maximal, base], duration)
-    max_flight, first = heights[0], heights[-1]
+    whole = jumps.whole([base] if height >= 100.0 else [maximal, base], duration)
+    max_gain, max_flight = _maximal(maximal, whole[0], jumps)
+    first = whole[-1].flight_height_m
     target = height / 100.0 * max_flight
-    gain, flight = _refine(base, target, first, flights) if refine else (1.0, first)
+    known = [(1.0, first)] + ([(max_gain, max_flight)] if height >= 100.0 and max_gain != 1.0 else [])
+    budget = MAX_REFINEMENT_SIMULATIONS - len(whole)   # the maximal's rounds have their own
+    gain, _ = _flight_refined(base, target, known, jumps, budget) if refine else (1.0, first)
     final = scaled(base, gain)
     clock.append(time.perf_counter())
-    traj = whole[-1] if gain == 1.0 else simulate_many([final], start, duration, model=model, nthread=0)[0]
+    traj = whole[-1].traj if gain == 1.0 else simulate_many([final], start, duration, model=model, nthread=0)[0]
     clock.append(time.perf_counter())
     timings = dict(zip(("network", "refine", "simulate"), np.diff(clock).tolist()))
-    return GeneratedJump(squat, height, final, base, traj, max_flight, target, first, flights.count, gain, timings)
+    return GeneratedJump(squat, height, final, base, traj, max_flight, target, first, jumps.count, gain, timings)
