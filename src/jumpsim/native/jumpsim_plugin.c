@@ -559,15 +559,19 @@ static void js_muscle_geometry(js_body* b, const mjData* d) {
   js_v2 q[JS_NLEG];
   for (int j = 0; j < JS_NLEG; j++) q[j] = (js_v2){d->qpos[b->leg_qadr[0][j]], d->qpos[b->leg_qadr[1][j]]};
   js_eval_monomials(b, q, b->mono);
+  js_v2 wrapped_hip = {NAN, NAN}; /* the hip flexion b->mono_wrapped holds: groups that wrap share it */
   for (int k = 0; k < b->npair; k++) {
     const js_pair* pr = &b->pair[k];
     js_v2 len, dl[JS_NLEG], wrap = js_lanes(pr, b->wrap, 1e9), past = q[0] - wrap;
     int g = pr->group, wraps = (past[0] > 0.0 || past[1] > 0.0) && b->nangle[g] > 0 && b->angle[g][0] == 0;
     if (wraps) {
-      js_v2 at[JS_NLEG];
-      memcpy(at, q, sizeof(at));
-      at[0] = (js_v2){past[0] > 0.0 ? wrap[0] : q[0][0], past[1] > 0.0 ? wrap[1] : q[0][1]};
-      js_eval_monomials(b, at, b->mono_wrapped);
+      js_v2 hip = {past[0] > 0.0 ? wrap[0] : q[0][0], past[1] > 0.0 ? wrap[1] : q[0][1]};
+      if (hip[0] != wrapped_hip[0] || hip[1] != wrapped_hip[1]) {
+        js_v2 at[JS_NLEG];
+        memcpy(at, q, sizeof(at));
+        at[0] = wrapped_hip = hip;
+        js_eval_monomials(b, at, b->mono_wrapped);
+      }
       js_pair_polynomial(b, pr, b->mono_wrapped, &len, dl);
       len += dl[0] * (js_v2){past[0] > 0.0 ? past[0] : 0.0, past[1] > 0.0 ? past[1] : 0.0};
     } else {
