@@ -330,6 +330,11 @@ static int js_monomial(js_monomials* ms, const unsigned char e[JS_NLEG]) {
   return ms->n++;
 }
 
+/* A term's exponents on the leg angles (pd: its record in jumpsim_paths). */
+static void js_term_exponents(const double* pd, unsigned char e[JS_NLEG]) {
+  for (int i = 0; i < JS_NLEG; i++) e[i] = (unsigned char)pd[i];
+}
+
 /* Each term as its coefficient and monomial, each derivative dL/dq_j of a group as entries (exponent x
  * coefficient, the monomial with q_j's exponent one lower), and the monomials' table. */
 static int js_path_terms(js_body* b, const double* pd, int nterm, js_monomials* ms) {
@@ -343,7 +348,7 @@ static int js_path_terms(js_body* b, const double* pd, int nterm, js_monomials* 
       b->dl_start[g * JS_NLEG + j] = nentry;
       for (int k = b->term_start[g], at = pos; k < b->term_start[g + 1]; k++, at += JS_NLEG + 1) {
         unsigned char e[JS_NLEG];
-        for (int i = 0; i < JS_NLEG; i++) e[i] = (unsigned char)pd[at + i];
+        js_term_exponents(pd + at, e);
         if (!e[j]) continue;
         double c = e[j] * pd[at + JS_NLEG];
         e[j]--;
@@ -355,7 +360,7 @@ static int js_path_terms(js_body* b, const double* pd, int nterm, js_monomials* 
     }
     for (int k = b->term_start[g]; k < b->term_start[g + 1]; k++, t++, pos += JS_NLEG + 1) {
       unsigned char e[JS_NLEG];
-      for (int i = 0; i < JS_NLEG; i++) e[i] = (unsigned char)pd[pos + i];
+      js_term_exponents(pd + pos, e);
       if ((b->term_mono[t] = js_monomial(ms, e)) < 0) return 0;
       b->coef[t] = (js_v2){pd[pos + JS_NLEG], pd[pos + JS_NLEG]};
     }
