@@ -331,6 +331,11 @@ static int js_monomial(js_monomials* ms, const unsigned char e[JS_NLEG]) {
   return ms->n++;
 }
 
+/* A term's exponents on the leg angles (pd: its record in jumpsim_paths). */
+static void js_term_exponents(const double* pd, unsigned char e[JS_NLEG]) {
+  for (int i = 0; i < JS_NLEG; i++) e[i] = (unsigned char)pd[i];
+}
+
 /* Each term as its coefficient and monomial, each derivative dL/dq_j of a group as entries (exponent x
  * coefficient, the monomial with q_j's exponent one lower), and the monomials' table. */
 static int js_path_terms(js_body* b, const double* pd, int nterm, js_monomials* ms) {
@@ -344,7 +349,7 @@ static int js_path_terms(js_body* b, const double* pd, int nterm, js_monomials* 
       b->dl_start[g * JS_NLEG + j] = nentry;
       for (int k = b->term_start[g], at = pos; k < b->term_start[g + 1]; k++, at += JS_NLEG + 1) {
         unsigned char e[JS_NLEG];
-        for (int i = 0; i < JS_NLEG; i++) e[i] = (unsigned char)pd[at + i];
+        js_term_exponents(pd + at, e);
         if (!e[j]) continue;
         double c = e[j] * pd[at + JS_NLEG];
         e[j]--;
@@ -356,7 +361,7 @@ static int js_path_terms(js_body* b, const double* pd, int nterm, js_monomials* 
     }
     for (int k = b->term_start[g]; k < b->term_start[g + 1]; k++, t++, pos += JS_NLEG + 1) {
       unsigned char e[JS_NLEG];
-      for (int i = 0; i < JS_NLEG; i++) e[i] = (unsigned char)pd[pos + i];
+      js_term_exponents(pd + pos, e);
       if ((b->term_mono[t] = js_monomial(ms, e)) < 0) return 0;
       b->coef[t] = (js_v2){pd[pos + JS_NLEG], pd[pos + JS_NLEG]};
     }
@@ -561,15 +566,19 @@ static void js_muscle_geometry(js_body* b, const mjData* d) {
   js_v2 q[JS_NLEG];
   for (int j = 0; j < JS_NLEG; j++) q[j] = (js_v2){d->qpos[b->leg_qadr[0][j]], d->qpos[b->leg_qadr[1][j]]};
   js_eval_monomials(b, q, b->mono);
+  js_v2 wrapped_hip = {NAN, NAN}; /* the hip flexion b->mono_wrapped holds: groups that wrap share it */
   for (int k = 0; k < b->npair; k++) {
     const js_pair* pr = &b->pair[k];
     js_v2 len, dl[JS_NLEG], wrap = js_lanes(pr, b->wrap, 1e9), past = q[0] - wrap;
     int g = pr->group, wraps = (past[0] > 0.0 || past[1] > 0.0) && b->nangle[g] > 0 && b->angle[g][0] == 0;
     if (wraps) {
-      js_v2 at[JS_NLEG];
-      memcpy(at, q, sizeof(at));
-      at[0] = (js_v2){past[0] > 0.0 ? wrap[0] : q[0][0], past[1] > 0.0 ? wrap[1] : q[0][1]};
-      js_eval_monomials(b, at, b->mono_wrapped);
+      js_v2 hip = {past[0] > 0.0 ? wrap[0] : q[0][0], past[1] > 0.0 ? wrap[1] : q[0][1]};
+      if (hip[0] != wrapped_hip[0] || hip[1] != wrapped_hip[1]) {
+        js_v2 at[JS_NLEG];
+        memcpy(at, q, sizeof(at));
+        at[0] = wrapped_hip = hip;
+        js_eval_monomials(b, at, b->mono_wrapped);
+      }
       js_pair_polynomial(b, pr, b->mono_wrapped, &len, dl);
       len += dl[0] * (js_v2){past[0] > 0.0 ? past[0] : 0.0, past[1] > 0.0 ? past[1] : 0.0};
     } else {
