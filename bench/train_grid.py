@@ -37,8 +37,8 @@ def main() -> None:
                     origin_budget=args.budget, maximal_budget=args.budget, lower_budget=args.budget)
     one = timed_build(spec, 1)
     two = timed_build(spec, 2)
-    print(json.dumps({"cells": len(spec.cells()), "budget": args.budget, "seconds_1_worker": round(one, 1),
-                      "seconds_2_workers": round(two, 1), "speedup_2_workers": round(one / two, 2)}))
+    print(json.dumps({"cells": len(spec.cells()), "budget": args.budget, "seconds_1_worker": round(one, 2),
+                      "seconds_2_workers": round(two, 2), "speedup_2_workers": round(one / two, 2)}))
 
 
 if __name__ == "__main__":
