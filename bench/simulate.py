@@ -7,7 +7,8 @@ sims_per_s_1 / sims_per_s_all: 0.6 s jumps per second on one thread / on all cor
 builtin_*: the same skeleton with MuJoCo's own muscles (26 spatial tendons through the gait2392
 origin and insertion of each group, `muscle` actuators) and MuJoCo's own soft contact (a sphere at
 each of our contact points on a plane), timed in the same run; ratio = ours / built-in per step.
-scaling_all: sims_per_s_all / (cores x sims_per_s_1), 1 = perfect.
+scaling_all: sims_per_s_all / (cores x sims_per_s_1), 1 = perfect; builtin_scaling_all the same for the
+built-in model, what the machine's cores give a MuJoCo rollout with no plugin.
 takeoff_*: simulate_many(..., until_takeoff=True) as the maximal-height objective calls it, Python
 included: B patterns (the typical squat's grid cells, repeated) in the window the previous call's
 take-offs give; ms per jump and jumps per second on one thread and on all cores, and us per step
@@ -144,7 +145,8 @@ def main() -> None:
         "takeoff_sims_per_s_1": round(args.batch / tko_one, 1), "takeoff_sims_per_s_all": round(args.batch / tko_many, 1),
         "takeoff_scaling_all": round(tko_one / tko_many / cores, 3), "timers": args.timers,
         "builtin_us_per_step": round(ref_us, 2), "builtin_sims_per_s_1": round(1 / ref_one, 1),
-        "builtin_sims_per_s_all": round(args.batch / ref_many, 1), "ratio_ours_to_builtin": round(us / ref_us, 3),
+        "builtin_sims_per_s_all": round(args.batch / ref_many, 1),
+        "builtin_scaling_all": round(args.batch / ref_many / (cores / ref_one), 3), "ratio_ours_to_builtin": round(us / ref_us, 3),
     }))
 
 

@@ -36,6 +36,7 @@ def test_simulate_benchmark_times_both_models(monkeypatch, capsys, load_script):
     assert line["steps"] == round(0.6 / line["timestep_s"]) == 1200
     assert line["us_per_step"] > 0 and line["builtin_us_per_step"] > 0
     assert math.isclose(line["ratio_ours_to_builtin"], line["us_per_step"] / line["builtin_us_per_step"], rel_tol=0.01)
+    assert 0 < line["scaling_all"] <= 1.2 and 0 < line["builtin_scaling_all"] <= 1.2  # per core: at most ~1
 
 
 def test_generate_benchmark_prints_the_medians_of_its_stages(monkeypatch, capsys, load_script):
