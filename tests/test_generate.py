@@ -35,8 +35,9 @@ def test_a_generated_jump_flies_within_1_mm_of_its_height_in_at_most_8_simulatio
     assert jump.target_flight_height_m == pytest.approx(height / 100 * jump.max_flight_height_m)
     assert abs(flight - jump.target_flight_height_m) <= TOLERANCE_M
     assert jump.refinement_simulations <= MAX_REFINEMENT_SIMULATIONS
-    if height == 100:  # the maximal jump is the network's own: nothing to refine
-        assert jump.refinement_simulations == 1 and jump.gain == 1.0
+    assert jump.form_simulations <= MAX_FORM_SIMULATIONS
+    if height == 100:  # the maximal jump is the network's own (scaled down only if it turns too much)
+        assert jump.refinement_simulations == 1 and (jump.gain == 1.0) == (jump.form_simulations == 0)
 
 
 @pytest.mark.parametrize("squat, height", INPUTS)
@@ -64,7 +65,7 @@ def test_a_maximal_jump_that_turns_too_much_is_scaled_down_to_the_rotation_limit
     assert limit - ROTATION_BAND_DEG <= turned.flight_rotation_deg <= limit
     assert maximal.gain < 1.0 and np.array_equal(maximal.pattern.onset, maximal.network_pattern.onset)
     assert turned.flight_height_m == maximal.max_flight_height_m < own.flight_height_m - 0.002
-    assert maximal.refinement_simulations <= 1 + MAX_FORM_SIMULATIONS
+    assert maximal.refinement_simulations == 1 and 0 < maximal.form_simulations <= MAX_FORM_SIMULATIONS
     lower = generate(squat, 80.0)
     assert lower.max_flight_height_m == maximal.max_flight_height_m
     assert abs(Analysis(lower.trajectory, model).flight_height_m - 0.8 * maximal.max_flight_height_m) <= TOLERANCE_M

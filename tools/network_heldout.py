@@ -6,7 +6,8 @@
 Trains a network (the shipped network's hidden size) on the grid without the held-out cells (whole
 squat columns and random cells), then for every held-out cell: the network-only flight height
 against its target (the cell's height percent of the directly optimized maximal flight from that
-squat; at 100% against that maximal flight), the generator's refined result (miss and simulations)
+squat; at 100% against that maximal flight), the generator's refined result (miss and simulations:
+the refinement's, and the maximal jump's rotation rounds, `form`)
 and the joint-angle RMS (hip, knee, ankle, right leg; deg) between the generated jump and the
 directly optimized cell's, over the push-off and the first 100 ms of flight. Prints a table and a
 JSON summary line.
@@ -64,7 +65,7 @@ def evaluate(store: GridStore, net: Network, cells, model) -> list[dict]:
                      "refined_m": Analysis(jump.trajectory, model).flight_height_m,
                      "refined_miss_mm": 1000.0 * (Analysis(jump.trajectory, model).flight_height_m
                                                   - jump.target_flight_height_m),
-                     "simulations": jump.refinement_simulations,
+                     "simulations": jump.refinement_simulations, "form_simulations": jump.form_simulations,
                      "joint_rms_deg": joint_rms_deg(jump.trajectory, direct, model)})
     return rows
 
@@ -82,16 +83,17 @@ def main() -> None:
     X, Y = grid_samples(store, exclude=cells)
     net = fit_network(X, Y, Network.load(NETWORK).hidden, seed=args.seed)
     rows = evaluate(store, net, cells, model)
-    print("squat height  target_m network_m miss%  refined_mm sims joint_rms_deg")
+    print("squat height  target_m network_m miss%  refined_mm sims form joint_rms_deg")
     for r in rows:
         print(f"{r['squat']:5g} {r['height']:6g}  {r['target_m']:.4f}  {r['network_m']:.4f}  {r['network_miss_pct']:+5.1f}"
-              f"  {r['refined_miss_mm']:+6.2f}  {r['simulations']:3d}  {r['joint_rms_deg']:.2f}")
+              f"  {r['refined_miss_mm']:+6.2f}  {r['simulations']:3d}  {r['form_simulations']:3d}  {r['joint_rms_deg']:.2f}")
     at_max = [abs(r["network_miss_pct"]) for r in rows if r["height"] >= 100]
     summary = {"held_out": len(rows), "columns": args.columns, "random": args.random,
                "network_miss_pct_max": max(abs(r["network_miss_pct"]) for r in rows),
                "network_miss_pct_max_at_100": max(at_max) if at_max else None,
                "refined_miss_mm_max": max(abs(r["refined_miss_mm"]) for r in rows),
                "simulations_max": max(r["simulations"] for r in rows),
+               "form_simulations_max": max(r["form_simulations"] for r in rows),
                "joint_rms_deg_median": float(np.median([r["joint_rms_deg"] for r in rows])),
                "joint_rms_deg_max": max(r["joint_rms_deg"] for r in rows)}
     print(json.dumps(summary))

@@ -40,7 +40,7 @@ from jumpsim.train.network import Network
 MAX_REFINEMENT_SIMULATIONS = 8
 MAX_FORM_SIMULATIONS = 4                  # the rounds that keep the maximal jump's flight rotation
 REFINE_TOLERANCE_M = 0.99 * TOLERANCE_M   # inside the promised 1 mm, as the optimizer searches
-ROTATION_BAND_DEG = 0.5                   # a maximal jump scaled down turns this close under the limit
+ROTATION_BAND_DEG = 0.25                  # a maximal jump scaled down turns this close under the limit
 SLOPE_PROBE = 0.01                        # the second gain of a round, beside the secant's
 # first slopes, measure ~ gain^exponent near the network's pattern (tools/refinement_slopes.py)
 FLIGHT_EXPONENT = 2.3
@@ -57,7 +57,8 @@ class GeneratedJump:
     max_flight_height_m: float       # the flight of the network's 100 % pattern from that squat
     target_flight_height_m: float
     network_flight_height_m: float   # the flight of the network's pattern before refinement
-    refinement_simulations: int
+    refinement_simulations: int      # the first batch and the rounds to the height
+    form_simulations: int            # the rounds that kept the maximal jump's flight rotation (mostly 0)
     gain: float                      # the amplitude gain of the refinement (1: the network's pattern)
     timings_s: dict                  # wall seconds of its stages: network, refine (the first batch,
                                      # whole, and the rounds to take-off), simulate (the refined jump
@@ -72,7 +73,8 @@ class GeneratedJump:
                 "height_percent": self.height_percent, "max_flight_height_m": self.max_flight_height_m,
                 "target_flight_height_m": self.target_flight_height_m,
                 "network_flight_height_m": self.network_flight_height_m,
-                "refinement_simulations": self.refinement_simulations, "refinement_gain": self.gain,
+                "refinement_simulations": self.refinement_simulations,
+                "form_simulations": self.form_simulations, "refinement_gain": self.gain,
                 "form": form, "pattern": self.pattern.to_dict()}
 
 
@@ -181,6 +183,7 @@ def generate(squat_percent: float, height_percent: float, *, network: Network | 
     clock.append(time.perf_counter())
     whole = jumps.whole([base] if height >= 100.0 else [maximal, base], duration)
     max_gain, max_flight = _maximal(maximal, whole[0], jumps)
+    form_simulations = jumps.count - len(whole)
     first = whole[-1].flight_height_m
     target = height / 100.0 * max_flight
     known = [(1.0, first)] + ([(max_gain, max_flight)] if height >= 100.0 and max_gain != 1.0 else [])
@@ -191,4 +194,5 @@ def generate(squat_percent: float, height_percent: float, *, network: Network | 
     traj = whole[-1].traj if gain == 1.0 else simulate_many([final], start, duration, model=model, nthread=0)[0]
     clock.append(time.perf_counter())
     timings = dict(zip(("network", "refine", "simulate"), np.diff(clock).tolist()))
-    return GeneratedJump(squat, height, final, base, traj, max_flight, target, first, jumps.count, gain, timings)
+    return GeneratedJump(squat, height, final, base, traj, max_flight, target, first,
+                         jumps.count - form_simulations, form_simulations, gain, timings)
