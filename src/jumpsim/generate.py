@@ -54,7 +54,8 @@ class GeneratedJump:
     pattern: Pattern                 # the refined pattern (the network's if not refined)
     network_pattern: Pattern
     trajectory: Trajectory
-    max_flight_height_m: float       # the flight of the network's 100 % pattern from that squat
+    max_flight_height_m: float       # the flight of the network's 100 % pattern from that squat (scaled
+                                     # down where it turns more than the rotation limit: _maximal)
     target_flight_height_m: float
     network_flight_height_m: float   # the flight of the network's pattern before refinement
     refinement_simulations: int      # the first batch and the rounds to the height
