@@ -131,6 +131,22 @@ def test_batched_equals_one_at_a_time(example_pattern, all_on_pattern, squat, ex
     assert all(np.array_equal(a.muscle_force, b.muscle_force) for a, b in zip(batch, again))
 
 
+def test_a_reused_mjdata_steps_as_a_new_one(example_pattern, all_on_pattern, squat):
+    """simulate_many keeps each Python thread's MjData between its calls: after other jumps on this
+    thread, a batch and a single jump are, bit for bit, what a new thread (new MjData) simulates."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    def jumps():
+        return simulate_many([example_pattern, all_on_pattern], squat, nthread=2) + [simulate(all_on_pattern, squat)]
+    simulate_many([all_on_pattern, example_pattern], squat, nthread=2, until_takeoff=True)
+    here = jumps()
+    with ThreadPoolExecutor(1) as fresh:
+        there = fresh.submit(jumps).result()
+    for a, b in zip(here, there):
+        for key, arr in a.arrays().items():
+            assert np.array_equal(arr, b.arrays()[key]), key
+
+
 def test_until_takeoff_is_the_full_simulation_cut_at_take_off_for_any_first_window(example_pattern,
                                                                                    all_on_pattern, squat, example):
     """A trajectory simulated until take-off is the whole one's first k+1 samples, bit for bit, whether

@@ -13,6 +13,7 @@ soon after the take-offs is given (see simulate_many).
 from __future__ import annotations
 
 import os
+import threading
 from dataclasses import dataclass, field, fields
 
 import mujoco
@@ -139,7 +140,7 @@ def simulate_many(patterns: list[Pattern], start: StartState | None = None,
         first = min(nstep, _check_duration(window_s, model.opt.timestep))
     threads = nthread if len(patterns) > 1 else 0  # rollout's pool: 0 = the calling thread
     physics = stepped(model)
-    datas = [mujoco.MjData(physics) for _ in range(max(1, threads))]
+    datas = _datas(physics, max(1, threads))
     runs: list = [None] * len(patterns)
     todo = list(range(len(patterns)))
     with rollout.Rollout(nthread=threads) as pool, native.timers_off():
@@ -159,6 +160,20 @@ def simulate_many(patterns: list[Pattern], start: StartState | None = None,
     common = _common_fields(model)
     return [_trajectory(model, init, state, sensor, control, times[:len(state)], common)
             for state, sensor, control in runs]
+
+
+_DATAS = threading.local()  # per Python thread: its rollouts' MjData, kept between calls
+
+
+def _datas(physics: mujoco.MjModel, n: int) -> list[mujoco.MjData]:
+    """n MjData of `physics` for this Python thread's rollouts, made once and then reused: a rollout
+    sets each one's whole physics state before its first step and the model has no constraints to
+    warm-start, so a reused one steps as a new one does, bit for bit; making two cost 0.9 ms a call."""
+    pool = getattr(_DATAS, "pool", None)
+    if pool is None or pool[0] is not physics:
+        pool = _DATAS.pool = (physics, [])
+    pool[1].extend(mujoco.MjData(physics) for _ in range(n - len(pool[1])))
+    return pool[1][:n]
 
 
 def _until_takeoff(model, state, sensor):
