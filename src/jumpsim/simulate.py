@@ -168,7 +168,7 @@ _DATAS = threading.local()  # per Python thread: its rollouts' MjData, kept betw
 def _datas(physics: mujoco.MjModel, n: int) -> list[mujoco.MjData]:
     """n MjData of `physics` for this Python thread's rollouts, made once and then reused: a rollout
     sets each one's whole physics state before its first step and the model has no constraints to
-    warm-start, so a reused one steps as a new one does, bit for bit; making two cost 0.9 ms a call."""
+    warm-start, so a reused one steps as a new one does, bit for bit, and later calls make none."""
     pool = getattr(_DATAS, "pool", None)
     if pool is None or pool[0] is not physics:
         pool = _DATAS.pool = (physics, [])
