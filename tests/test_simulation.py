@@ -147,6 +147,21 @@ def test_a_reused_mjdata_steps_as_a_new_one(example_pattern, all_on_pattern, squ
             assert np.array_equal(arr, b.arrays()[key]), key
 
 
+def test_each_trajectory_of_a_batch_starts_at_the_start_and_owns_its_rows(example_pattern, all_on_pattern, squat):
+    """A batch's trajectories view one rollout array without copies (simulate._rollout): each starts at
+    the start state (not at the previous jump's last state, whose row its start takes), the rows of
+    two trajectories never overlap, and the start state's row is followed by the state after one step."""
+    patterns = [example_pattern, all_on_pattern, example_pattern]
+    for options in ({}, {"until_takeoff": True, "window_s": 0.3}):
+        trajs = simulate_many(patterns, squat, nthread=2, **options)
+        for t in trajs:
+            assert np.array_equal(t.qpos[0], squat.qpos) and np.array_equal(t.qvel[0], np.zeros_like(t.qvel[0]))
+            assert not np.array_equal(t.qpos[1], t.qpos[0])
+        for a, b in zip(trajs, trajs[1:]):
+            assert not np.shares_memory(a.qpos, b.qpos) and not np.shares_memory(a.bcm_pos, b.bcm_pos)
+        assert np.array_equal(trajs[0].qpos, trajs[2].qpos[:len(trajs[0].qpos)])
+
+
 def test_until_takeoff_is_the_full_simulation_cut_at_take_off_for_any_first_window(example_pattern,
                                                                                    all_on_pattern, squat, example):
     """A trajectory simulated until take-off is the whole one's first k+1 samples, bit for bit, whether

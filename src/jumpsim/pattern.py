@@ -108,11 +108,16 @@ class Pattern:
 
     # ---- the excitation it makes ----
     def excitation(self, times: np.ndarray, holding: np.ndarray) -> np.ndarray:
-        """Excitations (len(times), 26) in actuator order for a start squat held at `holding` (13)."""
-        t = np.asarray(times, float)[:, None]
-        on = t >= self.onset
-        active = on & (t < np.maximum(self.offset, self.onset))
-        per_group = np.where(on, np.where(active, self.magnitude, 0.0), holding)
+        """Excitations (len(times), 26) in actuator order at ascending `times`, for a start squat held at
+        `holding` (13): each group at its holding level before its onset, at its magnitude from the
+        onset until its offset (none if the offset is not after the onset), then 0."""
+        t = np.asarray(times, float)
+        on = np.searchsorted(t, self.onset)  # each group's first sample at or after its onset
+        off = np.searchsorted(t, np.maximum(self.offset, self.onset))
+        per_group = np.zeros((len(t), len(GROUPS)))
+        for g, (a, b) in enumerate(zip(on, off)):
+            per_group[:a, g] = holding[g]
+            per_group[a:b, g] = self.magnitude[g]
         return np.concatenate([per_group, per_group], axis=1)  # left, right
 
     @classmethod

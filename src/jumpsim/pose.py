@@ -29,7 +29,8 @@ from threadpoolctl import threadpool_limits
 from jumpsim import native
 from jumpsim.checks import number_in
 from jumpsim.ranges import SQUAT_RANGE
-from jumpsim.model import GROUPS, LEG_DOFS, SIDES, body_outputs, body_weight_n, build, model_fingerprint, timestep_default
+from jumpsim.model import (GROUPS, LEG_DOFS, SIDES, body_outputs, body_weight_n, build, model_fingerprint, scratch_data,
+                           timestep_default)
 from jumpsim.muscles import MuscleTable, both_legs, equilibrium_fiber_lengths, geometry
 
 TYPICAL_KNEE_FLEXION_DEG = 95.0  # Mitchell et al. 2017: squat-jump start 98.7 +- 11.2 deg
@@ -88,7 +89,7 @@ class StartState:
 
     def physics_state(self, model: mujoco.MjModel) -> np.ndarray:
         """The full MuJoCo physics state (mjSTATE_FULLPHYSICS) of this start."""
-        data = mujoco.MjData(model)
+        data = scratch_data(model)
         self.to_data(model, data)
         spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
         state = np.empty(mujoco.mj_stateSize(model, spec))

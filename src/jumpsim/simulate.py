@@ -8,7 +8,9 @@ Uses mujoco.rollout: the GIL is released and each thread has its own MjData; eve
 independent of the thread that runs it, so batched and one-at-a-time results are identical.
 With until_takeoff=True each trajectory ends at its take-off sample, and only its push-off must be
 stable: what a maximal jump's score needs, in fewer steps when a first window (window_s) that ends
-soon after the take-offs is given (see simulate_many).
+soon after the take-offs is given (see simulate_many). A call's trajectories are views of its
+rollouts' arrays, not copies (the Python around the native threads is what keeps two cores from
+running twice as fast): each owns its rows, but keeping one keeps its batch's arrays.
 """
 from __future__ import annotations
 
@@ -141,25 +143,43 @@ def simulate_many(patterns: list[Pattern], start: StartState | None = None,
     threads = nthread if len(patterns) > 1 else 0  # rollout's pool: 0 = the calling thread
     physics = stepped(model)
     datas = _datas(physics, max(1, threads))
-    runs: list = [None] * len(patterns)
+    runs: list = [None] * len(patterns)  # per pattern: its states from the start, sensor, controls, stable
     todo = list(range(len(patterns)))
     with rollout.Rollout(nthread=threads) as pool, native.timers_off():
         for steps in dict.fromkeys((first, nstep)):  # the window, then the whole duration if still needed
             controls = np.stack([patterns[i].excitation(times[:steps], start.holding) for i in todo])
-            state, sensor = pool.rollout(physics, datas, init[None, :], controls, nstep=steps)
+            rows, after, sensor = _rollout(pool, physics, datas, init, controls)
+            kept = _kept_rows(model, sensor) if until_takeoff else [steps] * len(todo)
+            stable = [_stable(init, after[j, :n], sensor[j, :n], model.opt.timestep) for j, n in enumerate(kept)]
+            rows[0:len(todo) * steps:steps] = init  # every jump's first row: its start (see _rollout)
             for j, i in enumerate(todo):
-                run = _until_takeoff(model, state[j], sensor[j]) if until_takeoff else (state[j], sensor[j])
-                runs[i] = (*run, controls[j, :len(run[0])].copy())  # its own rows, not the batch's
-            todo = [i for i in todo if len(runs[i][0]) == steps < nstep]  # not taken off in the window
+                n = kept[j]
+                runs[i] = (rows[j * steps:j * steps + n], sensor[j, :n], controls[j, :n], stable[j])
+            todo = [i for i, n in zip(todo, kept) if n == steps < nstep]  # not taken off in the window
             if not todo:
                 break
-    bad = [i for i, (state, sensor, _) in enumerate(runs) if not _stable(init, state, sensor, model.opt.timestep)]
+    bad = [i for i, run in enumerate(runs) if not run[3]]
     if bad:
         raise SimulationError(f"{len(bad)} simulation(s) went unstable (divergence or MuJoCo reset): "
                               f"{bad[:10]}", bad)
     common = _common_fields(model)
-    return [_trajectory(model, init, state, sensor, control, times[:len(state)], common)
-            for state, sensor, control in runs]
+    return [_trajectory(model, states, sensor, control, times[:len(states)], common)
+            for states, sensor, control, _ in runs]
+
+
+def _rollout(pool, physics, datas, init, controls):
+    """Rolls out a batch of controls from `init` and returns (rows, after, sensor) without copying:
+    after[j, k] is jump j's state after its step k + 1 and sensor[j, k] what the step computed at the
+    state before it. `after` is a view of `rows` one row down, so rows[j * steps + k] is jump j's
+    state at step k, aligned with its sensor rows, once each jump's first row is set to `init`: that
+    row is the previous jump's state after its last step, which no trajectory keeps (its last row is
+    the state before that step)."""
+    nbatch, steps = controls.shape[:2]
+    rows = np.empty((nbatch * steps + 1, len(init)))
+    after = rows[1:].reshape(nbatch, steps, len(init))
+    state, sensor = pool.rollout(physics, datas, init[None, :], controls, nstep=steps, state=after)
+    assert state is after  # written in place
+    return rows, after, sensor
 
 
 _DATAS = threading.local()  # per Python thread: its rollouts' MjData, kept between calls
@@ -176,18 +196,21 @@ def _datas(physics: mujoco.MjModel, n: int) -> list[mujoco.MjData]:
     return pool[1][:n]
 
 
-def _until_takeoff(model, state, sensor):
-    """A rollout cut after its first take-off sample (keeping at least 2 samples)."""
-    k = first_takeoff_sample(body_outputs(model, sensor).grf[:, :, 2].sum(axis=1), body_weight_n(model))
-    return (state, sensor) if k is None else (state[:max(k + 1, 2)], sensor[:max(k + 1, 2)])
+def _kept_rows(model, sensor) -> list[int]:
+    """Per jump of a rollout's sensor rows (nbatch, nstep, nsensordata), how many rows a trajectory cut
+    after its first take-off sample keeps (at least 2; all if it never takes off)."""
+    fz = body_outputs(model, sensor).grf[..., 2].sum(axis=-1)
+    cuts = [first_takeoff_sample(f, body_weight_n(model)) for f in fz]
+    return [fz.shape[1] if k is None else max(k + 1, 2) for k in cuts]
 
 
-def _stable(init, state, sensor, timestep) -> bool:
-    # MuJoCo resets an unstable simulation (bad acceleration) to the model's default state: a reset
-    # shows as time starting again, a divergence as non-finite numbers
-    # (a sum is finite only if every number is: one pass, no boolean array)
-    clock = init[0] + timestep * np.arange(1, len(state) + 1)
-    return bool(np.isfinite(state.sum() + sensor.sum()) and np.abs(state[:, 0] - clock).max() <= 1e-9)
+def _stable(init, after, sensor, timestep) -> bool:
+    """Whether a rollout's kept rows are a stable simulation. MuJoCo resets a simulation whose qpos,
+    qvel or qacc goes non-finite to the model's default state, and every kept state is checked by the
+    step after it: a reset shows as the time starting again. The sensor rows are checked in one pass
+    (a sum is finite only if every number is)."""
+    clock = init[0] + timestep * np.arange(1, len(after) + 1)
+    return bool(np.isfinite(sensor.sum()) and np.abs(after[:, 0] - clock).max() <= 1e-9)
 
 
 def simulate(pattern: Pattern, start: StartState | None = None, duration: float = DEFAULT_DURATION_S,
@@ -202,12 +225,10 @@ def _common_fields(model) -> dict:
             "body_mass_kg": float(sum(model.body_mass)), "gravity": float(-model.opt.gravity[2])}
 
 
-def _trajectory(model, init, state, sensor, control, times, common) -> Trajectory:
+def _trajectory(model, states, sensor, control, times, common) -> Trajectory:
     sl = _state_slices(model)
-    states = np.vstack([init[None, :], state[:-1]])  # row k: the state at times[k]
     act = states[:, sl["act"]]
     bcm = model.sensor("bcm_pos").adr[0]
-    sensor = sensor.copy()  # one copy of its rows (not a view of the whole batch's): the fields view it
     outputs = body_outputs(model, sensor)
     body = {f.name: getattr(outputs, f.name) for f in fields(BodyOutputs)}
     return Trajectory(time=times, qpos=states[:, sl["qpos"]], qvel=states[:, sl["qvel"]],
