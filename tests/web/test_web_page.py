@@ -149,6 +149,8 @@ def test_the_plots_follow_the_time_and_the_metrics_appear(page):
     shown = page.text_content("dd[data-metric=flight_height_m]")
     assert shown == f"{jump['metrics']['flight_height_m']:.3f} m"
     assert page.text_content("dd[data-metric=peak_vertical_grf_bw]").endswith(" BW")
+    for key in ("refinement_simulations", "form_simulations"):
+        assert page.text_content(f"dd[data-metric={key}]") == str(jump["metrics"][key])
 
 
 def test_the_speed_slows_the_playback_and_without_loop_it_stops_at_the_end(page):

@@ -20,6 +20,7 @@ const METRICS = [
   ["countermovement_m", "countermovement", (v) => `${(100 * v).toFixed(1)} cm`],
   ["force_onset_order", "force onset order", (v) => v.join(" → ")],
   ["refinement_simulations", "refinement simulations", (v) => `${v}`],
+  ["form_simulations", "form simulations (maximal jump's flight rotation)", (v) => `${v}`],
 ];
 const DOWNLOADS = [["glb", "GLB (glTF, skinned)"], ["bvh", "BVH"], ["mot", "OpenSim .mot (zip)"],
                    ["csv", "CSV tables (zip)"], ["json", "summary JSON"]];
