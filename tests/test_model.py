@@ -329,3 +329,26 @@ def test_bad_plugin_data_is_refused_with_the_reason(change, reason):
     assert xml != mjcf()
     with pytest.raises(ValueError, match=f"jumpsim.body: {re.escape(reason)}"):
         mujoco.MjModel.from_xml_string(xml)
+
+
+def test_scratch_data_is_reused_and_only_the_last_models_keep_theirs():
+    """A thread's scratch MjData of a model is made once (scratch_data is scratch_datas' first), and
+    only the SCRATCH_MODELS models used last keep theirs: an MjData holds its model alive, so a model
+    per tuning candidate must not pile up."""
+    import gc
+    import weakref
+
+    from jumpsim.model import mjcf, scratch_data, scratch_datas
+    from jumpsim.model.scratch import SCRATCH_MODELS
+    xml = mjcf()
+    models = [mujoco.MjModel.from_xml_string(xml) for _ in range(SCRATCH_MODELS + 1)]
+    first = scratch_data(models[0])
+    assert scratch_datas(models[0], 2)[0] is first and scratch_data(models[0]) is first
+    for m in models[1:]:
+        scratch_data(m)
+    last = scratch_data(models[-1])
+    oldest = weakref.ref(models[0])
+    del models[0], first
+    gc.collect()
+    assert oldest() is None, "the least recently used model's scratch data were evicted"
+    assert scratch_data(models[-1]) is last

@@ -15,7 +15,6 @@ running twice as fast): each owns its rows, but keeping one keeps its batch's ar
 from __future__ import annotations
 
 import os
-import threading
 from dataclasses import dataclass, field, fields
 
 import mujoco
@@ -24,7 +23,8 @@ from mujoco import rollout
 
 from jumpsim import native
 from jumpsim.checks import number_in
-from jumpsim.model import BodyOutputs, body_outputs, body_weight_n, build, contact_bodies, muscle_names, stepped
+from jumpsim.model import (BodyOutputs, body_outputs, body_weight_n, build, contact_bodies, muscle_names,
+                           scratch_datas, stepped)
 from jumpsim.pattern import Pattern
 from jumpsim.pose import StartState, typical_squat
 
@@ -142,7 +142,9 @@ def simulate_many(patterns: list[Pattern], start: StartState | None = None,
         first = min(nstep, _check_duration(window_s, model.opt.timestep))
     threads = nthread if len(patterns) > 1 else 0  # rollout's pool: 0 = the calling thread
     physics = stepped(model)
-    datas = _datas(physics, max(1, threads))
+    # this thread's MjData, reused between calls: a rollout sets each one's whole physics state before
+    # its first step and the model has no constraints to warm-start, so a reused one steps as a new one
+    datas = scratch_datas(physics, max(1, threads))
     runs: list = [None] * len(patterns)  # per pattern: its states from the start, sensor, controls, stable
     todo = list(range(len(patterns)))
     with rollout.Rollout(nthread=threads) as pool, native.timers_off():
@@ -182,25 +184,11 @@ def _rollout(pool, physics, datas, init, controls):
     return rows, after, sensor
 
 
-_DATAS = threading.local()  # per Python thread: its rollouts' MjData, kept between calls
-
-
-def _datas(physics: mujoco.MjModel, n: int) -> list[mujoco.MjData]:
-    """n MjData of `physics` for this Python thread's rollouts, made once and then reused: a rollout
-    sets each one's whole physics state before its first step and the model has no constraints to
-    warm-start, so a reused one steps as a new one does, bit for bit, and later calls make none."""
-    pool = getattr(_DATAS, "pool", None)
-    if pool is None or pool[0] is not physics:
-        pool = _DATAS.pool = (physics, [])
-    pool[1].extend(mujoco.MjData(physics) for _ in range(n - len(pool[1])))
-    return pool[1][:n]
-
-
 def _kept_rows(model, sensor) -> list[int]:
     """Per jump of a rollout's sensor rows (nbatch, nstep, nsensordata), how many rows a trajectory cut
     after its first take-off sample keeps (at least 2; all if it never takes off)."""
-    fz = body_outputs(model, sensor).grf[..., 2].sum(axis=-1)
-    cuts = [first_takeoff_sample(f, body_weight_n(model)) for f in fz]
+    fz, weight = body_outputs(model, sensor).grf[..., 2].sum(axis=-1), body_weight_n(model)
+    cuts = [first_takeoff_sample(f, weight) for f in fz]
     return [fz.shape[1] if k is None else max(k + 1, 2) for k in cuts]
 
 

@@ -13,8 +13,8 @@ from jumpsim.model.builder import (
     leg_geometry, mjcf, model_data, muscle_names, segment_inertial, stepped, timestep_default, trunk_geometry,
 )
 from jumpsim.model.fingerprint import model_fingerprint
-from jumpsim.model.scratch import scratch_data
+from jumpsim.model.scratch import scratch_data, scratch_datas
 
 __all__ = ["GROUPS", "LEG_DOFS", "SIDES", "BodyOutputs", "ModelError", "body_outputs", "body_weight_n", "build",
            "contact_bodies", "describe", "leg_geometry", "mjcf", "model_data", "model_fingerprint", "muscle_names",
-           "scratch_data", "segment_inertial", "stepped", "timestep_default", "trunk_geometry"]
+           "scratch_data", "scratch_datas", "segment_inertial", "stepped", "timestep_default", "trunk_geometry"]
