@@ -10,6 +10,7 @@ class FakeJump:
 
     def __init__(self, v, k=150, n=200, dt=0.001, activation=0.5, top=0.9, twist_deg=0.0, spin=0.0, dip=0.0):
         self.time, self.timestep, self.gravity, self.body_weight_n = np.arange(n) * dt, dt, 9.81, 700.0
+        self.motion = "sj"
         self.grf = np.zeros((n, 2, 3))
         self.grf[:k if k is not None else n, :, 2] = 400.0
         self.bcm_vel = np.zeros((n, 3))

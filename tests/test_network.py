@@ -23,7 +23,7 @@ def smooth_patterns(X) -> np.ndarray:
 
 def test_the_jacobian_of_the_projected_fit_is_exact():
     rng = np.random.default_rng(3)
-    problem = _Projection(4, rng.uniform(-1, 1, (15, 2)), rng.uniform(0, 1, (15, 39)), 1e-3)
+    problem = _Projection(4, rng.uniform(-1, 1, (15, 2)), rng.uniform(0, 1, (15, 39)), 1e-3, "sj")
     theta = _initial_theta(4, rng)
     eps = 1e-6
     numeric = np.stack([(problem.fun(theta + eps * e) - problem.fun(theta - eps * e)) / (2 * eps)

@@ -203,3 +203,17 @@ def test_the_tasks_continue_the_maximal_family_outwards_from_the_typical_squat()
     spec = GridSpec(squats=(100.0,), heights=(50.0, 75.0, 100.0))
     assert grid_tasks(spec)[cell_name(100, 50)].deps == (cell_name(100, 100), cell_name(100, 75))
     assert {n for n, t in tasks.items() if not t.is_cell} == {"origin_seed0", "origin_seed1", "origin_seed2"}
+
+
+def test_with_a_naive_maximal_start_every_maximal_cell_is_a_search_of_its_own(tmp_path):
+    """maximal_start "naive": no maximal cell waits for its neighbour; each starts from the naive jump
+    (restarting when it stalls), unpulled; the default spec's fields, and so its digest, are as before."""
+    spec = GridSpec(squats=(100.0, 105.0), heights=(90.0, 100.0), origin_seeds=(0,), origin_budget=16,
+                    maximal_budget=16, lower_budget=12, checkpoint_every=4, maximal_start="naive")
+    assert grid_tasks(spec)[cell_name(105, 100)].deps == ()
+    assert spec.to_dict()["maximal_start"] == "naive" and "maximal_start" not in GridSpec().to_dict()
+    build_grid(tmp_path / "naive", spec, LocalExecutor(2), progress=False)
+    outer = GridStore.open(tmp_path / "naive").cells()[cell_name(105, 100)]["provenance"]
+    assert outer["start"] == "naive squat jump" and "pull" not in outer
+    with pytest.raises(ValueError, match="maximal_start = 'inner'"):
+        GridSpec(maximal_start="inner")

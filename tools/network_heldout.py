@@ -2,9 +2,10 @@
 
     python tools/network_heldout.py [--store src/jumpsim/data/grid] [--columns 85 115] [--random 10]
                                     [--seed 0] [--json out.json]
+    python tools/network_heldout.py --store src/jumpsim/data/grid_cmj --columns 90 110   # the CMJ's
 
 Trains a network (the shipped network's hidden size) on the grid without the held-out cells (whole
-squat columns and random cells), then for every held-out cell: the network-only flight height
+squat columns, or a countermovement jump grid's depth columns, and random cells), then for every held-out cell: the network-only flight height
 against its target (the cell's height percent of the directly optimized maximal flight from that
 squat; at 100% against that maximal flight), the generator's refined result (miss and simulations:
 the refinement's, and the maximal jump's rotation rounds, `form`)
@@ -24,11 +25,10 @@ from jumpsim.generate import generate
 from jumpsim.metrics import Analysis
 from jumpsim.model import build
 from jumpsim.pattern import Pattern
-from jumpsim.pose import start_state
-from jumpsim.shipped import GRID, NETWORK
+from jumpsim.pose import standing_start, start_state
+from jumpsim.shipped import GRID, NETWORKS
 from jumpsim.simulate import simulate
 from jumpsim.train.network import Network, fit_network
-from jumpsim.train.spec import cell_name
 from jumpsim.train.store import GridStore
 from jumpsim.train.training import grid_samples
 
@@ -46,19 +46,20 @@ def held_out_cells(store: GridStore, columns, n_random: int, seed: int) -> list[
 def joint_rms_deg(a, b, model) -> float:
     """RMS over the joints of JOINTS between two jumps, from the start to 100 ms after the earlier take-off."""
     ja, jb = Analysis(a, model), Analysis(b, model)
-    end = min(ja.ground_end, jb.ground_end) + int(round(0.1 / a.timestep))
+    end = min(min(ja.ground_end, jb.ground_end) + int(round(0.1 / a.timestep)), len(a.time), len(b.time))
     diff = [np.degrees(ja.qpos(j)[:end] - jb.qpos(j)[:end]) for j in JOINTS]
     return float(np.sqrt(np.mean(np.square(diff))))
 
 
 def evaluate(store: GridStore, net: Network, cells, model) -> list[dict]:
     rows = []
-    docs = store.cells()
+    docs, spec = store.cells(), store.spec
     for squat, height in cells:
-        direct_doc = docs[cell_name(squat, height)]
-        direct = simulate(Pattern.from_dict(direct_doc), start_state(squat, model), model=model)
-        target = height / 100.0 * docs[cell_name(squat, 100.0)]["provenance"]["flight_height_m"]
-        jump = generate(squat, height, network=net)
+        direct_doc = docs[spec.cell(squat, height)]
+        start = standing_start(model) if spec.motion == "cmj" else start_state(squat, model)
+        direct = simulate(Pattern.from_dict(direct_doc), start, model=model)
+        target = height / 100.0 * docs[spec.cell(squat, 100.0)]["provenance"]["flight_height_m"]
+        jump = generate(height_percent=height, network=net, **spec.start_fields(squat))
         rows.append({"squat": squat, "height": height, "target_m": target,
                      "network_m": jump.network_flight_height_m,
                      "network_miss_pct": 100.0 * (jump.network_flight_height_m - target) / target,
@@ -81,7 +82,7 @@ def main() -> None:
     store, model = GridStore.open(args.store), build()
     cells = held_out_cells(store, args.columns, args.random, args.seed)
     X, Y = grid_samples(store, exclude=cells)
-    net = fit_network(X, Y, Network.load(NETWORK).hidden, seed=args.seed)
+    net = fit_network(X, Y, Network.load(NETWORKS[store.spec.motion]).hidden, seed=args.seed)
     rows = evaluate(store, net, cells, model)
     print("squat height  target_m network_m miss%  refined_mm sims form joint_rms_deg")
     for r in rows:

@@ -1,5 +1,7 @@
 """The command line: thin layers over the library.
 
+    jumpsim jump [--squat P] [--height H] [--landing] [--json] [--out DIR] ...   (the main job)
+    jumpsim jump --motion cmj [--depth D] [--height H] ...  (experimental: a countermovement jump)
     jumpsim model [--json] [--osim FILE]
     jumpsim simulate [PATTERN.json] [--squat P] [--duration S] [--json] [--out DIR] [--formats F,...]
                      [--fps N] [--bvh-units m|cm]
@@ -7,6 +9,8 @@
     jumpsim optimize --squat P --height H --optimizer cma|bremermann --seed S [--budget N]
                      [--timing maximal|free] [--effort activation|force|volume] [--start PATTERN.json]
                      --out PATTERN.json
+    jumpsim optimize --motion cmj --depth D --height H ...   (experimental: a countermovement jump)
+    jumpsim train-grid --store DIR [--motion cmj --depths 80:120:5] ...; jumpsim train-network --store DIR --out W
 
 User errors (a malformed pattern, a value out of range, an unwritable directory) exit with status 2
 and a message that names the field, the value and what is allowed.
@@ -22,11 +26,11 @@ from jumpsim.checks import integer_in, number_in
 from jumpsim.export.bvh import DEFAULT_UNITS as DEFAULT_BVH_UNITS, UNITS_PER_M as BVH_UNITS
 from jumpsim.export.motion import DEFAULT_FPS
 from jumpsim.optimize import DEFAULT_BUDGET, OPTIMIZERS, TIMINGS, optimize
-from jumpsim.ranges import HEIGHT_RANGE, SQUAT_RANGE
+from jumpsim.ranges import DEFAULT_MOTION, DEPTH_RANGE, HEIGHT_RANGE, MOTION_NAMES, MOTIONS, SQUAT_RANGE
 from jumpsim.optimize.objectives import DEFAULT_EFFORT, EFFORT_WEIGHTS
 from jumpsim.optimize.request import DEFAULT_TIMING
-from jumpsim.simulate import DEFAULT_DURATION_S, MAX_DURATION_S
-from jumpsim.train.spec import GridSpec
+from jumpsim.simulate import CMJ_DURATION_S, DEFAULT_DURATION_S, MAX_DURATION_S
+from jumpsim.train.spec import MAXIMAL_STARTS, GridSpec
 from jumpsim.train.training import HIDDEN_SIZES
 
 EXIT_USAGE = 2
@@ -128,8 +132,11 @@ def _report(traj, summary: dict, formats: set[str], args, pattern_file=None) -> 
                     else "not at rest")
             landed = (f"; landed at {summary['touchdown_time_s']:.3f} s, " + ("fell, " if summary["fell"] else "")
                       + rest if summary["touchdown_time_s"] is not None else "; never landed")
-        print(f"jump from the {summary['squat_percent']:g} % squat{source}, BCM {summary['start_bcm_height_m']:.3f} m: "
-              f"{took}; peak GRF {summary['peak_vertical_grf_bw']:.2f} BW{landed}"
+        start = (f"countermovement jump from standing, BCM {summary['start_bcm_height_m']:.3f} m, down to "
+                 f"{summary['lowest_bcm_height_m']:.3f} m ({summary['lowest_bcm_percent']:.1f} % on the squat's scale)"
+                 if summary.get("motion") == "cmj" else
+                 f"jump from the {summary['squat_percent']:g} % squat{source}, BCM {summary['start_bcm_height_m']:.3f} m")
+        print(f"{start}: {took}; peak GRF {summary['peak_vertical_grf_bw']:.2f} BW{landed}"
               + (f"; files in {args.out}" if args.out else ""))
 
 
@@ -137,18 +144,30 @@ def cmd_simulate(args) -> int:
     from dataclasses import replace
     from jumpsim.metrics import metrics
     from jumpsim.simulate import simulate
-    file = _read_pattern_file(args.pattern)
+    file, source = _simulated_start(_read_pattern_file(args.pattern), args)
     formats = _formats(args)
-    source = "option" if args.squat is not None else "file" if file.squat_percent is not None else "default"
-    file = file.started_from(args.squat if args.squat is not None else file.start_squat_percent)
     landing = file.landing if args.landing is None else args.landing
     file = replace(file, landing=landing)
     traj = simulate(file.pattern, duration=args.duration, squat_percent=file.squat_percent, landing=landing)
-    recorded = {"height_percent": file.height_percent} if file.height_percent is not None else {}
+    recorded = {k: v for k, v in (("depth_percent", file.depth_percent), ("height_percent", file.height_percent))
+                if v is not None}
     summary = {**metrics(traj).to_dict(), **_landing_figures(traj, landing), "landing": landing,
                "squat_percent": file.squat_percent, "squat_source": source, **recorded}
     _report(traj, summary, formats, args, file)
     return 0
+
+
+def _simulated_start(file, args):
+    """The file as simulated and where its start comes from: a squat jump from --squat ("option"),
+    the squat the file records ("file") or the typical one ("default"); a countermovement jump
+    (experimental) from standing, where --squat is refused."""
+    if file.motion == "cmj":
+        if args.squat is not None:
+            raise UsageError(f"--squat {args.squat:g}: {args.pattern} is a countermovement jump (motion cmj), which "
+                             "starts standing")
+        return file, "standing"
+    source = "option" if args.squat is not None else "file" if file.squat_percent is not None else "default"
+    return file.started_from(args.squat if args.squat is not None else file.start_squat_percent), source
 
 
 def _landing_figures(traj, landing: bool) -> dict:
@@ -162,12 +181,23 @@ def cmd_jump(args) -> int:
     from jumpsim.generate import generate, load_network
     from jumpsim.train.network import NetworkError
     formats = _formats(args)
+    start = _motion_start(args)
     try:
-        network = load_network(args.network)
+        network = load_network(args.network, motion=args.motion)
+        if network.motion != args.motion:
+            raise UsageError(f"--network {args.network}: a {network.motion} network, for --motion {args.motion}")
     except NetworkError as err:
         raise UsageError(str(err)) from err
-    jump = generate(args.squat, args.height, network=network, refine=not args.no_refine, landing=args.landing)
-    _report(jump.trajectory, jump.summary(), formats, args, jump.pattern_file())
+    jump = generate(height_percent=args.height, network=network, refine=not args.no_refine, landing=args.landing,
+                    **start)
+    summary = jump.summary()
+    _report(jump.trajectory, summary, formats, args, jump.pattern_file())
+    if not summary["on_target"] and not args.no_refine:
+        print(f"jumpsim: warning: the jump flies {summary['flight_height_m']:.4f} m, "
+              f"{1000 * (summary['flight_height_m'] - summary['target_flight_height_m']):+.1f} mm from its target "
+              f"{summary['target_flight_height_m']:.4f} m" + (" (the countermovement jump's network is experimental: "
+                                                              "docs/cmj.md)" if args.motion == "cmj" else ""),
+              file=sys.stderr)
     return 0
 
 
@@ -176,13 +206,14 @@ def cmd_train_grid(args) -> int:
     try:
         options = {"maximal_budget": args.budget, "origin_budget": args.origin_budget,
                    "lower_budget": args.lower_budget, "checkpoint_every": args.checkpoint_every,
-                   "rotation_margin_deg": args.rotation_margin}
+                   "rotation_margin_deg": args.rotation_margin, "maximal_start": args.maximal_start}
         if args.origin_seeds is not None:
             options["origin_seeds"] = tuple(integer_in("--origin-seeds", int(s), 0, 2 ** 32 - 1)
                                             for s in args.origin_seeds.split(",") if s.strip())
         if args.origin_start is not None:
             options["origin_start"] = tuple(_read_pattern(args.origin_start).vector())
-        spec = GridSpec.parse(args.squats, args.heights, **{k: v for k, v in options.items() if v is not None})
+        spec = GridSpec.parse(_grid_starts(args), args.heights, motion=args.motion,
+                              **{k: v for k, v in options.items() if v is not None})
         executor = make_executor(args.workers, args.dask_local, args.scheduler)
     except (ValueError, RuntimeError) as err:
         raise UsageError(str(err)) from err
@@ -198,6 +229,14 @@ def cmd_train_grid(args) -> int:
         executor.close()
     print(f"{len(cells)} cells in {args.store}")
     return 0
+
+
+def _grid_starts(args) -> str | None:
+    """The grid's first axis: a squat jump grid's --squats, a countermovement jump grid's --depths."""
+    given, other = ("depths", "squats") if args.motion == "cmj" else ("squats", "depths")
+    if getattr(args, other) is not None:
+        raise UsageError(f"--{other} {getattr(args, other)}: not for --motion {args.motion}, whose grid takes --{given}")
+    return getattr(args, given)
 
 
 def cmd_train_network(args) -> int:
@@ -251,10 +290,26 @@ def cmd_serve(args) -> int:
     return 0
 
 
+def _motion_start(args) -> dict:
+    """The motion and its start of a command's options: a squat jump's --squat (default 100), a
+    countermovement jump's --depth (default 100); the other one is a usage error."""
+    if args.motion == "cmj" and args.squat is not None:
+        raise UsageError(f"--squat {args.squat:g}: not for --motion cmj, which starts standing; its dip's depth is "
+                         f"--depth ({DEPTH_RANGE[0]:g}..{DEPTH_RANGE[1]:g} %)")
+    if args.motion == "sj" and args.depth is not None:
+        raise UsageError(f"--depth {args.depth:g}: only for --motion cmj (a squat jump starts from --squat)")
+    if args.motion == "cmj":
+        return {"motion": "cmj", "depth_percent": args.depth}
+    return {"squat_percent": 100.0 if args.squat is None else args.squat}
+
+
 def cmd_optimize(args) -> int:
     x0 = _read_pattern(args.start) if args.start is not None else None
+    start = _motion_start(args)
+    if x0 is not None and x0.motion != args.motion:
+        raise UsageError(f"--start {args.start}: a {x0.motion} pattern, for --motion {args.motion}")
     try:
-        res = optimize(squat_percent=args.squat, height_percent=args.height, optimizer=args.optimizer,
+        res = optimize(height_percent=args.height, **start, optimizer=args.optimizer,
                        seed=args.seed, budget=args.budget, out=args.out, progress=not args.no_progress,
                        nthread=args.threads, max_height_m=args.max_height, timing=args.timing,
                        effort=args.effort, x0=x0, x0_label=Path(args.start).name if args.start is not None else None,
@@ -341,6 +396,15 @@ def _output_options(s: argparse.ArgumentParser) -> None:
                         "it at true size, or cm, Maya's and MotionBuilder's working unit")
 
 
+def _motion_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--motion", choices=list(MOTIONS), default=DEFAULT_MOTION,
+                   help="the motion: " + ", ".join(f"{k} ({v})" for k, v in MOTION_NAMES.items())
+                        + f"; default {DEFAULT_MOTION}; cmj is experimental")
+    p.add_argument("--depth", type=_number("--depth", *DEPTH_RANGE, " %"), default=None,
+                   help=f"--motion cmj: the dip's depth, its lowest BCM height in %% of the typical squat's "
+                        f"({DEPTH_RANGE[0]:g}..{DEPTH_RANGE[1]:g}, lower is deeper; default 100)")
+
+
 def _height_option(p: argparse.ArgumentParser, default: float) -> None:
     p.add_argument("--height", type=_number("--height", *HEIGHT_RANGE, " %"), default=default,
                    help=f"jump height in %% of the maximal jump from that start ({HEIGHT_RANGE[0]:g}..{HEIGHT_RANGE[1]:g}, "
@@ -348,12 +412,14 @@ def _height_option(p: argparse.ArgumentParser, default: float) -> None:
 
 
 def _jump_parser(j: argparse.ArgumentParser) -> None:
-    _squat_option(j)
+    _squat_option(j, None, "100")
+    _motion_options(j)
     _height_option(j, 100.0)
     _output_options(j)
     j.add_argument("--no-refine", action="store_true",
                    help="the network's pattern as it is, not refined to the exact height")
-    j.add_argument("--network", metavar="WEIGHTS.json", help="network weights (default: the shipped network)")
+    j.add_argument("--network", metavar="WEIGHTS.json",
+                   help="network weights (default: the shipped network of the motion)")
     j.add_argument("--landing", action="store_true", help=LANDING_HELP)
     j.set_defaults(run=cmd_jump)
 
@@ -365,7 +431,13 @@ def _train_grid_parser(g: argparse.ArgumentParser) -> None:
         return ",".join(f"{v:g}" for v in values)
 
     g.add_argument("--store", required=True, help="the grid's folder: one file per cell; a rerun resumes it")
+    g.add_argument("--motion", choices=list(MOTIONS), default=DEFAULT_MOTION,
+                   help="the grid's motion: " + ", ".join(f"{k} ({v})" for k, v in MOTION_NAMES.items()) +
+                        f" (default {DEFAULT_MOTION}; cmj is experimental)")
     g.add_argument("--squats", default=None, help=f"FIRST:LAST:STEP or a list (default {default(spec.squats)})")
+    g.add_argument("--depths", default=None,
+                   help=f"--motion cmj: its depths, FIRST:LAST:STEP or a list "
+                        f"(default {default(GridSpec(motion='cmj').squats)})")
     g.add_argument("--heights", default=None,
                    help=f"FIRST:LAST:STEP or a list, with 100 (default {default(spec.heights)})")
     g.add_argument("--budget", type=int, default=None,
@@ -381,6 +453,9 @@ def _train_grid_parser(g: argparse.ArgumentParser) -> None:
                    help="a maximal pattern the origin cell also refines (e.g. the previous model's)")
     g.add_argument("--checkpoint-every", type=int, default=None, metavar="N",
                    help=f"simulations between a cell's checkpoints (default {spec.checkpoint_every})")
+    g.add_argument("--maximal-start", choices=list(MAXIMAL_STARTS), default=None,
+                   help="a maximal cell's start: its inner neighbour's pattern (default), or the naive jump, "
+                        "each cell a search of its own")
     g.add_argument("--rotation-margin", type=float, default=None, metavar="DEG",
                    help=f"the maximal cells' flight rotation this far inside its form limit "
                         f"(default {spec.rotation_margin_deg:g})")
@@ -423,13 +498,15 @@ def _simulate_parser(s: argparse.ArgumentParser) -> None:
     s.add_argument("--landing", action=argparse.BooleanOptionalAction, default=None,
                    help=LANDING_HELP + " (default: as the file records it; --no-landing: push-off and flight only)")
     s.add_argument("--duration", type=_number("--duration", 0.0, MAX_DURATION_S, " s", lo_open=True),
-                   default=DEFAULT_DURATION_S, help=f"simulated time in s (default {DEFAULT_DURATION_S:g})")
+                   default=None, help=f"simulated time in s (default {DEFAULT_DURATION_S:g}; a countermovement "
+                                      f"jump's {CMJ_DURATION_S:g})")
     _output_options(s)
     s.set_defaults(run=cmd_simulate)
 
 
 def _optimize_parser(o: argparse.ArgumentParser) -> None:
-    _squat_option(o)
+    _squat_option(o, None, "100")
+    _motion_options(o)
     _height_option(o, 100.0)
     o.add_argument("--optimizer", choices=list(OPTIMIZERS), default="cma",
                    help="default cma: " + ", ".join(f"{k} ({v.label})" for k, v in OPTIMIZERS.items()))

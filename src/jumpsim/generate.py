@@ -3,6 +3,7 @@
     from jumpsim.generate import generate
     jump = generate(95.0, 80.0)        # start squat 95 %, 80 % of the maximal jump from it
     jump.trajectory, jump.pattern, jump.summary()
+    generate(height_percent=80.0, motion="cmj", depth_percent=95.0)   # a countermovement jump (experimental)
 
 The height percent is of the maximal jump from that squat as the network knows it: the flight of its
 own 100 % pattern there (simulated with the requested one, in the same batch, both whole: when the
@@ -15,6 +16,10 @@ The maximal jump keeps the form limit on flight rotation too: between the grid's
 network's 100 % pattern can turn a few tenths of a degree more than the limit, although no cell does.
 There the maximal jump is that pattern scaled down by the same kind of rounds (the rotation is known
 at take-off) until it turns within ROTATION_BAND_DEG under the limit, and its flight is the maximum.
+
+A countermovement jump (motion "cmj") is generated the same way from standing, by its own network
+(shipped.NETWORKS), at its depth and height: the refinement's gain scales its magnitudes, its
+releases and timing kept.
 """
 from __future__ import annotations
 
@@ -26,17 +31,19 @@ from pathlib import Path
 import numpy as np
 
 from jumpsim.checks import number_in
+from jumpsim.ranges import DEFAULT_MOTION, motion_start
 from jumpsim.landing import landing_metrics, simulate_whole
 from jumpsim.metrics import Analysis, metrics
 from jumpsim.model import build
 from jumpsim.optimize.form import FORM_LIMITS, form_excess
-from jumpsim.optimize.objectives import TOLERANCE_M, next_window_s
-from jumpsim.ranges import HEIGHT_RANGE, SQUAT_RANGE
+from jumpsim.optimize.objectives import TOLERANCE_M, countermovement_form, next_window_s
+from jumpsim.optimize.plan import lowest_bcm_m
+from jumpsim.ranges import HEIGHT_RANGE
 from jumpsim import __version__
 from jumpsim.pattern import Pattern, PatternFile
-from jumpsim.pose import start_state
-from jumpsim.shipped import NETWORK
-from jumpsim.simulate import DEFAULT_DURATION_S, Trajectory, simulate_many
+from jumpsim.pose import standing_start, start_state
+from jumpsim.shipped import NETWORKS
+from jumpsim.simulate import DURATIONS_S, Trajectory, simulate_many
 from jumpsim.train.network import Network
 
 MAX_REFINEMENT_SIMULATIONS = 8
@@ -51,7 +58,7 @@ ROTATION_EXPONENT = 5.0
 
 @dataclass
 class GeneratedJump:
-    squat_percent: float
+    squat_percent: float | None      # the squat jump's start squat (None: a countermovement jump)
     height_percent: float
     pattern: Pattern                 # the refined pattern (the network's if not refined)
     network_pattern: Pattern
@@ -67,15 +74,23 @@ class GeneratedJump:
                                      # whole, and the rounds to take-off), simulate (the refined jump
                                      # whole; about 0 when the first batch's jump is the answer)
     landing: bool = False            # simulated whole with the landing controller (jumpsim.landing)
+    motion: str = DEFAULT_MOTION
+    depth_percent: float | None = None   # the countermovement jump's depth
 
     def summary(self) -> dict:
         """The jump's metrics with the generator's own figures and the final pattern."""
         model = build(landing=self.landing)
         jump = Analysis(self.trajectory, model)
-        form, _ = form_excess(jump, FORM_LIMITS)
+        if self.motion == "cmj":
+            form, _ = form_excess(jump, **countermovement_form(lowest_bcm_m(self.depth_percent, model), maximal=False))
+        else:
+            form, _ = form_excess(jump, FORM_LIMITS)
         landed = landing_metrics(self.trajectory, model) if self.landing else {}
-        return {**metrics(self.trajectory, model=model).to_dict(), **landed, "landing": self.landing,
-                "squat_percent": self.squat_percent,
+        depth = {"depth_percent": self.depth_percent} if self.motion == "cmj" else {}
+        summary = metrics(self.trajectory, model=model).to_dict()
+        on_target = abs(summary["flight_height_m"] - self.target_flight_height_m) <= TOLERANCE_M
+        return {**summary, **landed, "landing": self.landing, "on_target": on_target,
+                "squat_percent": self.squat_percent, **depth,
                 "height_percent": self.height_percent, "max_flight_height_m": self.max_flight_height_m,
                 "target_flight_height_m": self.target_flight_height_m,
                 "network_flight_height_m": self.network_flight_height_m,
@@ -84,30 +99,33 @@ class GeneratedJump:
                 "form": form, "pattern": self.pattern.to_dict()}
 
     def pattern_file(self) -> PatternFile:
-        """The refined pattern as a pattern file that records its start squat and height: simulated
-        from that squat (`jumpsim simulate FILE`) it is this jump again."""
+        """The refined pattern as a pattern file that records its start (squat or depth) and height:
+        simulated (`jumpsim simulate FILE`) it is this jump again."""
+        start = (f"countermovement jump from standing to the {self.depth_percent:g}% depth" if self.motion == "cmj"
+                 else f"jump from the {self.squat_percent:g}% squat")
         return PatternFile(self.pattern, self.squat_percent, self.height_percent, self.landing,
-                           f"Generated jump to {self.height_percent:g}% of the maximal flight height "
-                           f"({self.target_flight_height_m:.4f} m of {self.max_flight_height_m:.4f} m) from the "
-                           f"{self.squat_percent:g}% squat: the network's pattern, amplitudes x {self.gain:.4f}.",
+                           f"Generated {start}, to {self.height_percent:g}% of the maximal flight height "
+                           f"({self.target_flight_height_m:.4f} m of {self.max_flight_height_m:.4f} m): the "
+                           f"network's pattern, amplitudes x {self.gain:.4f}.",
                            {"objective": "generated", "refinement_gain": self.gain,
                             "target_flight_height_m": self.target_flight_height_m,
-                            "max_flight_height_m": self.max_flight_height_m, "version": __version__})
+                            "max_flight_height_m": self.max_flight_height_m, "version": __version__},
+                           self.depth_percent)
 
 
 @functools.cache
-def _shipped_network() -> Network:
-    return Network.load(NETWORK)
+def _shipped_network(motion: str) -> Network:
+    return Network.load(NETWORKS[motion])
 
 
-def load_network(path: str | Path | None = None) -> Network:
-    """The weights at `path`, or the package's shipped network."""
-    return _shipped_network() if path is None else Network.load(path)
+def load_network(path: str | Path | None = None, motion: str = DEFAULT_MOTION) -> Network:
+    """The weights at `path`, or the package's shipped network of the motion."""
+    return _shipped_network(motion) if path is None else Network.load(path)
 
 
 def scaled(pattern: Pattern, gain: float) -> Pattern:
-    """The pattern's timing with its magnitudes times gain (within [0, 1])."""
-    return Pattern(pattern.onset, pattern.offset, np.clip(pattern.magnitude * gain, 0.0, 1.0))
+    """The pattern's timing (and motion) with its magnitudes times gain (within [0, 1])."""
+    return pattern.with_magnitude(np.clip(pattern.magnitude * gain, 0.0, 1.0))
 
 
 class _Jumps:
@@ -185,21 +203,28 @@ def _maximal(maximal: Pattern, first: Analysis, jumps: _Jumps) -> tuple[float, f
     return gain, seen[gain].flight_height_m
 
 
-def generate(squat_percent: float, height_percent: float, *, network: Network | None = None, refine: bool = True,
-             duration: float = DEFAULT_DURATION_S, nthread: int | None = None, landing: bool = False
-             ) -> GeneratedJump:
-    """The jump from the `squat_percent` start (80..130) to `height_percent` (50..100) of the maximal
-    jump from it; with `landing` (experimental), the whole jump through its landing to standing
-    (jumpsim.landing: the refinement's jumps as without it, the final one whole with the landing
-    controller, `duration` its own)."""
-    squat = number_in("squat_percent", squat_percent, *SQUAT_RANGE, "%")
+def generate(squat_percent: float | None = None, height_percent: float = 100.0, *, network: Network | None = None,
+             refine: bool = True, duration: float | None = None, nthread: int | None = None, landing: bool = False,
+             motion: str = DEFAULT_MOTION, depth_percent: float | None = None) -> GeneratedJump:
+    """The jump from the `squat_percent` start (80..130; default 100) to `height_percent` (50..100) of
+    the maximal jump from it; with motion "cmj" (experimental), the countermovement jump from standing
+    whose dip reaches `depth_percent` (80..120; default 100), and no squat_percent. `duration`
+    defaults to the motion's (simulate.DURATIONS_S). With `landing` (experimental), the whole jump
+    through its landing to standing (jumpsim.landing: the refinement's jumps as without it, the final
+    one whole with the landing controller, `duration` its own)."""
+    start_percent = motion_start(motion, squat_percent, depth_percent)
+    squat, depth = start_percent.get("squat_percent"), start_percent.get("depth_percent")
     height = number_in("height_percent", height_percent, *HEIGHT_RANGE, "%")
-    network = network or load_network()
+    network = network or load_network(motion=motion)
+    if network.motion != motion:
+        raise ValueError(f"network: a {network.motion} network, for motion {motion!r}")
+    duration = DURATIONS_S[motion] if duration is None else duration
     model = build()
-    start = start_state(squat, model)
+    start = standing_start(model) if motion == "cmj" else start_state(squat, model)
+    at = depth if motion == "cmj" else squat
     jumps = _Jumps(start, model, nthread)
     clock = [time.perf_counter()]
-    maximal, base = network.pattern(squat, 100.0), network.pattern(squat, height)
+    maximal, base = network.pattern(at, 100.0), network.pattern(at, height)
     clock.append(time.perf_counter())
     whole = jumps.whole([base] if height >= 100.0 else [maximal, base], duration)
     max_gain, max_flight = _maximal(maximal, whole[0], jumps)
@@ -218,4 +243,4 @@ def generate(squat_percent: float, height_percent: float, *, network: Network | 
     clock.append(time.perf_counter())
     timings = dict(zip(("network", "refine", "simulate"), np.diff(clock).tolist()))
     return GeneratedJump(squat, height, final, base, traj, max_flight, target, first,
-                         jumps.count - form_simulations, form_simulations, gain, timings, bool(landing))
+                         jumps.count - form_simulations, form_simulations, gain, timings, bool(landing), motion, depth)

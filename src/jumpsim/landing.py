@@ -20,17 +20,25 @@ import mujoco
 import numpy as np
 
 from jumpsim.model import build, scratch_data
-from jumpsim.simulate import Trajectory, simulate_many
+from jumpsim.simulate import DURATIONS_S, Trajectory, first_touchdown_sample, simulate_many, takeoff_sample
 
-LANDING_DURATION_S = 3.6      # simulated before the cut: a push-off, the longest flight, 2.5 s after it
+LANDING_AFTER_S = 3.0         # simulated beyond the motion's own window: the longest flight, 2.5 s after it
 MAX_AFTER_TOUCHDOWN_S = 2.5
 REST_HOLD_S = 0.3             # at rest this long; the window ends as long after the rest begins
 REST_SPEED_MPS = 0.05
 REST_LEAN_DEG = 15.0
 FALL_LEAN_DEG = 30.0
-TOUCHDOWN_GRF_FRACTION = 0.05  # of body weight: the controller's touchdown (jumpsim_control.h)
 SUPPORT_MARGIN_M = 0.02        # the BCM may be this far beyond the feet's ends and still over them
 _SUPPORT_EVERY_S = 0.005       # the feet's extent is computed at this interval
+
+
+def landing_duration_s(motion: str) -> float:
+    """What a whole jump of the motion simulates before the cut: its push-off window (DURATIONS_S) and
+    LANDING_AFTER_S (the squat jump's 3.6 s, the countermovement jump's 4.2 s)."""
+    return DURATIONS_S[motion] + LANDING_AFTER_S
+
+
+LANDING_DURATION_S = landing_duration_s("sj")
 
 
 def trunk_lean_deg(traj: Trajectory) -> np.ndarray:
@@ -64,15 +72,11 @@ class LandingAnalysis:
 
     @cached_property
     def takeoff_index(self) -> int | None:
-        below = np.nonzero(self.fz < 0.01 * self.traj.body_weight_n)[0]
-        return int(below[0]) if below.size else None
+        return takeoff_sample(self.traj)
 
     @cached_property
     def touchdown_index(self) -> int | None:
-        if self.takeoff_index is None:
-            return None
-        loaded = np.nonzero(self.fz[self.takeoff_index:] > TOUCHDOWN_GRF_FRACTION * self.traj.body_weight_n)[0]
-        return self.takeoff_index + int(loaded[0]) if loaded.size else None
+        return first_touchdown_sample(self.fz, self.traj.body_weight_n, self.takeoff_index)
 
     @cached_property
     def lean_deg(self) -> np.ndarray:
@@ -167,9 +171,10 @@ class LandingAnalysis:
 def simulate_whole(patterns, start, model: mujoco.MjModel | None = None, nthread: int | None = None
                    ) -> list[Trajectory]:
     """Whole jumps with the landing controller (`model`: one with it, default build(landing=True)),
-    each cut to its window (LandingAnalysis.window_end)."""
+    each cut to its window (LandingAnalysis.window_end). The patterns are of one motion."""
     model = model or build(landing=True)
-    trajs = simulate_many(patterns, start, LANDING_DURATION_S, model=model, nthread=nthread)
+    trajs = simulate_many(patterns, start, landing_duration_s(patterns[0].motion), model=model, nthread=nthread,
+                          until_touchdown=False)
     return [cut(t, LandingAnalysis(t, model).window_end) for t in trajs]
 
 

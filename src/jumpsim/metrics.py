@@ -13,15 +13,19 @@ force plates time it (onset when the force leaves body weight by a few SD of qui
 2% BW). Flight height: v_takeoff^2 / 2g; apex: BCM height at take-off plus the flight height (the
 paper's objective, m g h + m hdot^2 / 2, as a height).
 Countermovement: how far the BCM sinks below its start height before take-off (0 for a squat jump
-that only rises; a countermovement jump's dip, its depth as in countermovement-jump studies).
+that only rises; a countermovement jump's dip, its depth as in countermovement-jump studies); the
+lowest BCM height also on the squat's scale (lowest_bcm_percent: % of the typical squat's BCM height, a
+countermovement jump's depth); the unloading, the least vertical GRF before the lowest BCM (a
+countermovement jump's unloading phase, below body weight; a squat jump's stays at it).
 Off-sagittal excursion: the largest change, on the ground, of hip adduction, hip rotation or subtalar
 angle (either leg) from the start squat (how far the legs twist or the knees move in or out).
 Flight rotation: how far the whole body turns in the flight (take-off to landing at take-off
 height), |angular momentum about the BCM| / moment of inertia x flight time 2 v/g, about the
 lateral axis: a jump that takes off spinning backwards or forwards lands on its back or face.
 Joint extension timing (hip, knee, ankle; right leg, the legs are alike): per joint, the extension
-onset, the first time it extends faster than 30 deg/s (clearly moving, where a held squat has 0), its
-peak extension velocity on the ground and when it is reached (the joint sequence of squat-jump
+onset, the first time it extends faster than 30 deg/s (clearly moving, where a held squat has 0; a
+countermovement jump's: the start of the extension that reaches the peak, as a dip's first
+moments can extend a joint briefly), its peak extension velocity on the ground and when it is reached (the joint sequence of squat-jump
 studies: proximal to distal in people, REFERENCE.md section 6).
 """
 from __future__ import annotations
@@ -35,12 +39,13 @@ import numpy as np
 
 from jumpsim.model import GROUPS, PATTERN_GROUPS, SIDES, build, scratch_data
 from jumpsim.muscles import MuscleTable
-from jumpsim.simulate import TAKEOFF_GRF_FRACTION, Trajectory, first_takeoff_sample
+from jumpsim.simulate import TAKEOFF_GRF_FRACTION, Trajectory, takeoff_sample
 
 PUSHOFF_GRF_FRACTION = 0.02
 FORCE_ONSET_FRACTION = 0.25   # of a muscle's rise from its holding force to its push-off peak
 FORCE_RISE_MIN_FRACTION = 0.02  # of F_max: a smaller rise is no onset (the muscle was not used)
 OFF_SAGITTAL_DOFS = ("hip_adduction", "hip_rotation", "subtalar_angle")
+HEEL_EVERY_S = 0.0025  # the heels' height is computed at this interval
 EXTENSION_ONSET_DPS = 30.0  # deg/s: a joint extending faster has started to extend
 EXTENDING_JOINTS = {"hip": ("hip_flexion_r", -1.0), "knee": ("knee_angle_r", 1.0),  # joint, sign of extension
                     "ankle": ("ankle_angle_r", -1.0)}
@@ -57,6 +62,7 @@ class Takeoff:
 
 @dataclass
 class JumpMetrics:
+    motion: str
     took_off: bool
     takeoff_time_s: float | None
     pushoff_duration_s: float | None
@@ -64,6 +70,9 @@ class JumpMetrics:
     apex_bcm_height_m: float
     start_bcm_height_m: float
     countermovement_m: float
+    lowest_bcm_height_m: float
+    lowest_bcm_percent: float
+    unloading_grf_bw: float
     standing_bcm_height_m: float
     takeoff_vertical_velocity_mps: float | None
     peak_vertical_grf_bw: float
@@ -101,8 +110,9 @@ class Analysis:
 
     @cached_property
     def takeoff_index(self) -> int | None:
-        """The first sample with total vertical GRF below 1% of body weight, or None."""
-        return first_takeoff_sample(self.vertical_grf, self.traj.body_weight_n)
+        """The first sample with total vertical GRF below 1% of body weight (a countermovement jump's:
+        with the BCM rising), or None."""
+        return takeoff_sample(self.traj)
 
     @property
     def ground_end(self) -> int:
@@ -133,9 +143,11 @@ class Analysis:
     @property
     def apex_m(self) -> float:
         """Apex BCM height if it took off (ballistic from take-off), else the highest BCM reached on
-        the ground (so a failed jump still has a finite height)."""
+        the ground (so a failed jump still has a finite height; a countermovement jump's: after its
+        lowest, as its standing start is already high)."""
         if self.takeoff is None:
-            return float(self.traj.bcm_pos[:, 2].max())
+            z = self.traj.bcm_pos[:, 2]
+            return float(z[int(np.argmin(z)):].max() if self.traj.motion == "cmj" else z.max())
         return self.takeoff.bcm_height_m + self.takeoff.flight_height_m
 
     @cached_property
@@ -152,10 +164,37 @@ class Analysis:
         return self.takeoff.time_s - float(self.traj.time[self.pushoff_onset_index])
 
     @property
+    def lowest_bcm_m(self) -> float:
+        """The lowest BCM height (m) on the ground: a countermovement jump's depth."""
+        return float(self.traj.bcm_pos[:self.ground_end, 2].min())
+
+    @cached_property
+    def heel_lift_m(self) -> float:
+        """How far (m) the heels' contact points rise above their start height from the start to the
+        lowest BCM (every HEEL_EVERY_S, and at the lowest): a countermovement jump's heels stay down
+        in its dip, where a lift lets them slam down (docs/cmj.md)."""
+        traj, model = self.traj, self.model
+        lowest = int(np.argmin(traj.bcm_pos[:self.ground_end, 2]))
+        every = max(1, int(round(HEEL_EVERY_S / traj.timestep)))
+        heels = [model.site(f"contact_{s}_heel_{m}").id for s in "lr" for m in ("medial", "lateral")]
+        data = scratch_data(model)
+        heights = []
+        for k in [*range(0, lowest, every), lowest]:
+            data.qpos[:] = traj.qpos[k]
+            mujoco.mj_kinematics(model, data)
+            heights.append(data.site_xpos[heels, 2].copy())
+        return float((np.array(heights) - heights[0]).max())
+
+    @property
+    def unloading_grf_bw(self) -> float:
+        """The least vertical GRF (body weights) from the start to the lowest BCM on the ground."""
+        lowest = int(np.argmin(self.traj.bcm_pos[:self.ground_end, 2]))
+        return float(self.vertical_grf[:lowest + 1].min() / self.traj.body_weight_n)
+
+    @property
     def countermovement_m(self) -> float:
         """How far (m) the BCM sinks below its start height on the ground: 0 for a jump that only rises."""
-        z = self.traj.bcm_pos[:self.ground_end, 2]
-        return float(z[0] - z.min())
+        return float(self.traj.bcm_pos[0, 2]) - self.lowest_bcm_m
 
     @property
     def off_sagittal_excursion_deg(self) -> float:
@@ -201,6 +240,9 @@ class Analysis:
         for name, (joint, sign) in EXTENDING_JOINTS.items():
             v = sign * np.degrees(self.qvel(joint)[:self.ground_end])
             top, first = int(np.argmax(v)), int(np.argmax(v > EXTENSION_ONSET_DPS))
+            if self.traj.motion == "cmj":  # the extension that reaches the peak, not the dip's first moments
+                slow = np.nonzero(v[:top + 1] <= EXTENSION_ONSET_DPS)[0]
+                first = int(slow[-1]) + 1 if slow.size and slow[-1] < top else first
             onset[name] = float(self.traj.time[first]) if v[first] > EXTENSION_ONSET_DPS else None
             when[name], peak[name] = float(self.traj.time[top]), float(v[top])
         return onset, when, peak
@@ -226,8 +268,8 @@ def metrics(traj: Trajectory, standing_bcm_height_m: float | None = None,
             model: mujoco.MjModel | None = None) -> JumpMetrics:
     """The summary of a jump (model: the one that simulated it; default: the jump model)."""
     jump = Analysis(traj, model)
+    from jumpsim.pose import standing_bcm_height, typical_squat
     if standing_bcm_height_m is None:
-        from jumpsim.pose import standing_bcm_height
         standing_bcm_height_m = standing_bcm_height(jump.model)
     state = jump.takeoff
     fz = jump.vertical_grf[:jump.ground_end]
@@ -235,6 +277,7 @@ def metrics(traj: Trajectory, standing_bcm_height_m: float | None = None,
     onsets = jump.force_onsets()
     extension_onset, peak_time, peak_velocity = jump.joint_extension()
     return JumpMetrics(
+        motion=traj.motion,
         took_off=state is not None,
         takeoff_time_s=state.time_s if state else None,
         pushoff_duration_s=jump.pushoff_duration_s,
@@ -242,6 +285,9 @@ def metrics(traj: Trajectory, standing_bcm_height_m: float | None = None,
         apex_bcm_height_m=jump.apex_m,
         start_bcm_height_m=float(traj.bcm_pos[0, 2]),
         countermovement_m=jump.countermovement_m,
+        lowest_bcm_height_m=jump.lowest_bcm_m,
+        lowest_bcm_percent=100.0 * jump.lowest_bcm_m / float(typical_squat(jump.model).bcm[2]),
+        unloading_grf_bw=jump.unloading_grf_bw,
         standing_bcm_height_m=float(standing_bcm_height_m),
         takeoff_vertical_velocity_mps=state.vertical_velocity_mps if state else None,
         peak_vertical_grf_bw=float(fz[peak] / traj.body_weight_n),

@@ -3,6 +3,7 @@
     from jumpsim.pose import typical_squat, start_state
     start = typical_squat()        # StartState: qpos, muscle states, holding activations
     deep = start_state(80)         # BCM at 80% of the typical squat's height
+    stand = standing_start()       # the countermovement jump's start: standing, knees nearly straight
 
 A posture of the family is fixed by its knee flexion (both legs alike): kinematically, the heels and
 forefeet are level, the trunk (hip centre -> HAT COM) is parallel to the shanks and the BCM is above
@@ -11,7 +12,9 @@ finds the holding activations of every group with the least sum of squares and, 
 on its feet (pelvis height on the loaded springs, trunk lean near the family's, ankle, subtalar and
 toe angles, hip adduction and rotation near 0) such that every generalized force balances; every CE
 is at muscle-tendon equilibrium. The package ships the solutions every 0.5 %; a squat between two of
-them is their interpolation, polished into the same equilibrium (`_between_shipped`).
+them is their interpolation, polished into the same equilibrium (`_between_shipped`). The standing
+start of the countermovement jump is the same family's member at STANDING_KNEE_FLEXION_DEG, held by
+the same static optimization, and shipped solved too (standing_start.json).
 """
 from __future__ import annotations
 
@@ -35,6 +38,10 @@ from jumpsim.model import (GROUPS, LEG_DOFS, SIDES, body_outputs, body_weight_n,
 from jumpsim.muscles import MuscleTable, both_legs, equilibrium_fiber_lengths, geometry
 
 TYPICAL_KNEE_FLEXION_DEG = 95.0  # Mitchell et al. 2017: squat-jump start 98.7 +- 11.2 deg
+# The countermovement jump's start: standing with the knees nearly straight, as people stand. Not
+# quite straight: a flexed knee is one gravity folds once its extensors let go (released at once,
+# the BCM sinks 8 mm in 0.2 s at 3 deg, 12 mm at 5 deg, 22 mm at 10 deg; docs/cmj.md).
+STANDING_KNEE_FLEXION_DEG = 5.0
 
 # Unknowns of the static optimization besides the activations (one per group, both legs alike). The thigh's
 # inclination comes from the posture family; these settle with the muscles.
@@ -363,6 +370,7 @@ def _start_state(squat_percent: float, timestep: float) -> StartState:
 
 
 _TABLE_STEP_PERCENT = 0.5  # the shipped start squats' spacing (tools/start_states.py)
+STANDING_FILE = "standing_start.json"
 
 
 @functools.cache
@@ -422,3 +430,38 @@ def start_state(squat_percent: float = 100.0, model: mujoco.MjModel | None = Non
         if between is not None:
             return between
     return _start_state(percent, timestep)
+
+
+def solve_standing_start(model: mujoco.MjModel | None = None) -> StartState:
+    """standing_start, always solved (never read from the shipped file)."""
+    return _solved_standing(float((model or build()).opt.timestep))
+
+
+@functools.cache
+@_one_blas_thread
+def _solved_standing(timestep: float) -> StartState:
+    return _solve(STANDING_KNEE_FLEXION_DEG, build(timestep))
+
+
+@functools.cache
+def _shipped_standing() -> dict | None:
+    """The package's solved standing start (tools/start_states.py), if solved for this model."""
+    path = Path(str(resources.files("jumpsim.data"))) / STANDING_FILE
+    if not path.is_file():
+        return None
+    doc = json.loads(path.read_text())
+    return doc["state"] if doc.get("model") == model_fingerprint() else None
+
+
+def standing_start(model: mujoco.MjModel | None = None) -> StartState:
+    """The countermovement jump's start: standing, knees flexed STANDING_KNEE_FLEXION_DEG, a member of
+    the start squats' posture family (feet flat, trunk parallel to the shanks, BCM over the middle of
+    the feet) held in static equilibrium by the same static optimization of all the groups' holding
+    activations. Solving takes about 2 s, so the package ships it solved (the same numbers); a model
+    it was not solved for solves it (once per process)."""
+    model = model or build()
+    if float(model.opt.timestep) == timestep_default:
+        shipped = _shipped_standing()
+        if shipped is not None:
+            return StartState.from_dict(shipped)
+    return solve_standing_start(model)

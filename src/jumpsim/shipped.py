@@ -7,6 +7,7 @@ network fitted to it. The grid is the one source of optimal patterns: the exampl
     shipped_cell(95, 80)               # a cell's pattern file (dict), or None
     shipped_grid()                     # the GridStore (checked against the model)
     NETWORK                            # the path of the shipped network's weights
+    shipped_cell(95, 80, "cmj"), shipped_grid(motion="cmj"), NETWORKS["cmj"]   # the countermovement jump's
 """
 from __future__ import annotations
 
@@ -15,22 +16,24 @@ from importlib import resources
 from pathlib import Path
 
 from jumpsim.pattern import Pattern, PatternFile
-from jumpsim.ranges import TYPICAL_SQUAT
+from jumpsim.ranges import DEFAULT_MOTION, TYPICAL_SQUAT
 from jumpsim.train.spec import cell_name
 from jumpsim.train.store import GridStore, read_result
 
 DATA = Path(str(resources.files("jumpsim.data")))
-GRID = DATA / "grid"
-NETWORK = DATA / "network.json"
+GRIDS = {"sj": DATA / "grid", "cmj": DATA / "grid_cmj"}                     # by motion
+NETWORKS = {"sj": DATA / "network.json", "cmj": DATA / "network_cmj.json"}
+GRID, NETWORK = GRIDS[DEFAULT_MOTION], NETWORKS[DEFAULT_MOTION]
 
 
-def shipped_grid(check_model: bool = True) -> GridStore:
-    return GridStore.open(GRID, check_model=check_model)
+def shipped_grid(check_model: bool = True, motion: str = DEFAULT_MOTION) -> GridStore:
+    return GridStore.open(GRIDS[motion], check_model=check_model)
 
 
-def shipped_cell(squat_percent: float, height_percent: float) -> dict | None:
-    """The shipped cell's pattern file, or None where the grid has no such cell."""
-    path = GRID / "cells" / f"{cell_name(squat_percent, height_percent)}.json"
+def shipped_cell(start_percent: float, height_percent: float, motion: str = DEFAULT_MOTION) -> dict | None:
+    """The shipped cell's pattern file (at a squat, or a countermovement jump's depth), or None where
+    the grid has no such cell."""
+    path = GRIDS[motion] / "cells" / f"{cell_name(start_percent, height_percent, motion)}.json"
     return read_result(path) if path.is_file() else None
 
 

@@ -2,6 +2,7 @@
 
     from jumpsim.simulate import simulate, simulate_many
     traj = simulate(pattern)                       # Trajectory from the typical squat, 0.6 s
+    traj = simulate(cmj_pattern)                   # a countermovement jump: from standing, 1.5 s
     traj = simulate(pattern, squat_percent=95)     # from the 95 % squat
     trajs = simulate_many(patterns, nthread=2)     # same results, bit for bit, on MuJoCo's threads
 
@@ -27,11 +28,14 @@ from jumpsim.checks import number_in
 from jumpsim.model import (BodyOutputs, body_outputs, body_weight_n, build, contact_bodies, muscle_names,
                            scratch_datas, stepped)
 from jumpsim.pattern import Pattern
-from jumpsim.pose import StartState, start_state, typical_squat
+from jumpsim.pose import StartState, standing_start, start_state, typical_squat
 
-DEFAULT_DURATION_S = 0.6
+DEFAULT_DURATION_S = 0.6   # a squat jump: its push-off and its flight to beyond the apex
+CMJ_DURATION_S = 1.5       # a countermovement jump: the dip, the push-off (take-off by 1.2 s) and the flight to its apex
+DURATIONS_S = {"sj": DEFAULT_DURATION_S, "cmj": CMJ_DURATION_S}
 MAX_DURATION_S = 5.0
 TAKEOFF_GRF_FRACTION = 0.01  # take-off: the total vertical GRF falls below 1% of body weight
+TOUCHDOWN_GRF_FRACTION = 0.05  # touchdown: it rises above 5% again (the landing controller's too, jumpsim_control.h)
 _SPEC = mujoco.mjtState.mjSTATE_FULLPHYSICS
 
 
@@ -77,6 +81,7 @@ class Trajectory:
     contact_bodies: list[str] = field(default_factory=lambda: contact_bodies(build()))
     body_mass_kg: float = 0.0
     gravity: float = 9.80665
+    motion: str = "sj"               # the pattern's motion (ranges.MOTIONS)
 
     @property
     def timestep(self) -> float:
@@ -114,27 +119,70 @@ def _check_duration(duration: float, timestep: float) -> int:
     return max(2, int(round(duration / timestep)))
 
 
-def first_takeoff_sample(fz_total: np.ndarray, body_weight_n: float) -> int | None:
-    """Index of the first sample with total vertical GRF below TAKEOFF_GRF_FRACTION of body weight."""
-    below = np.nonzero(fz_total < TAKEOFF_GRF_FRACTION * body_weight_n)[0]
+def first_takeoff_sample(fz_total: np.ndarray, body_weight_n: float, rising: np.ndarray | None = None) -> int | None:
+    """Index of the first sample with total vertical GRF below TAKEOFF_GRF_FRACTION of body weight;
+    with `rising` (the BCM's vertical velocity per sample: a countermovement jump's), the first such
+    sample with the BCM moving up. A countermovement jump's dip can unload the feet that far while the
+    body falls (its extensors let go, the legs fold): a fall, not a take-off."""
+    low = fz_total < TAKEOFF_GRF_FRACTION * body_weight_n
+    below = np.nonzero(low if rising is None else low & (rising > 0.0))[0]
     return int(below[0]) if below.size else None
 
 
+def first_touchdown_sample(fz_total: np.ndarray, body_weight_n: float, takeoff: int | None) -> int | None:
+    """Index of the first sample after the take-off sample with the total vertical GRF above
+    TOUCHDOWN_GRF_FRACTION of body weight, or None."""
+    if takeoff is None:
+        return None
+    back = np.nonzero(fz_total[takeoff:] > TOUCHDOWN_GRF_FRACTION * body_weight_n)[0]
+    return takeoff + int(back[0]) if back.size else None
+
+
+def takeoff_sample(traj: "Trajectory") -> int | None:
+    """first_takeoff_sample of a trajectory, by its motion's rule."""
+    return first_takeoff_sample(traj.grf[:, :, 2].sum(axis=1), traj.body_weight_n,
+                                traj.bcm_vel[:, 2] if traj.motion == "cmj" else None)
+
+
+def motion_of(patterns: list[Pattern]) -> str:
+    """The one motion of a batch of patterns ("sj" for none); ValueError for a mixed batch."""
+    motions = {p.motion for p in patterns}
+    if len(motions) > 1:
+        raise ValueError(f"patterns of one motion per batch, got {sorted(motions)}")
+    return motions.pop() if motions else "sj"
+
+
+def default_start(motion: str, model: mujoco.MjModel | None = None) -> StartState:
+    """Where a motion starts by default: the typical squat (squat jump) or standing (countermovement jump)."""
+    return standing_start(model) if motion == "cmj" else typical_squat(model)
+
+
 def simulate_many(patterns: list[Pattern], start: StartState | None = None,
-                  duration: float = DEFAULT_DURATION_S, *, model: mujoco.MjModel | None = None,
+                  duration: float | None = None, *, model: mujoco.MjModel | None = None,
                   nthread: int | None = None, until_takeoff: bool = False,
-                  window_s: float | None = None) -> list[Trajectory]:
+                  window_s: float | None = None, until_touchdown: bool | None = None) -> list[Trajectory]:
     """Simulates every pattern from the same start on nthread native threads (default: all cores; a
-    single pattern always runs on the calling thread).
+    single pattern always runs on the calling thread). The patterns are of one motion, whose
+    default_start and duration (DURATIONS_S) are the defaults.
 
     until_takeoff: each trajectory ends at its first take-off sample (or at `duration` if it never
     takes off), and only that part must be stable. All are first simulated for `window_s` (default:
     the whole duration); those that have not taken off by then are simulated again, from the start,
     for the whole duration. A rollout's first steps are the same, bit for bit, whatever its length,
-    so the window changes only the time spent, never a trajectory."""
+    so the window changes only the time spent, never a trajectory.
+
+    until_touchdown (default: for a countermovement jump not cut at take-off): each trajectory ends at
+    its first sample back on the ground (first_touchdown_sample), and only that part must be stable.
+    Without the landing controller a body lands limp and can crash the simulation; a squat jump's
+    0.6 s ends in the air, but a countermovement jump's window, which holds its latest take-off and
+    apex, holds its earliest landings too."""
     model = model or build()
-    start = start or typical_squat(model)
-    nstep = _check_duration(duration, model.opt.timestep)
+    motion = motion_of(patterns)
+    if until_touchdown is None:
+        until_touchdown = motion == "cmj"
+    until = "takeoff" if until_takeoff else "touchdown" if until_touchdown else None
+    start = start or default_start(motion, model)
+    nstep = _check_duration(DURATIONS_S[motion] if duration is None else duration, model.opt.timestep)
     nthread = (os.cpu_count() or 1) if nthread is None else nthread
     times = np.arange(nstep) * model.opt.timestep
     init = start.physics_state(model)
@@ -152,7 +200,7 @@ def simulate_many(patterns: list[Pattern], start: StartState | None = None,
         for steps in dict.fromkeys((first, nstep)):  # the window, then the whole duration if still needed
             controls = np.stack([patterns[i].excitation(times[:steps], start.holding) for i in todo])
             rows, after, sensor = _rollout(pool, physics, datas, init, controls)
-            kept = _kept_rows(model, sensor) if until_takeoff else [steps] * len(todo)
+            kept = _kept_rows(model, sensor, motion, until) if until else [steps] * len(todo)
             stable = [_stable(init, after[j, :n], sensor[j, :n], model.opt.timestep) for j, n in enumerate(kept)]
             rows[0:len(todo) * steps:steps] = init  # every jump's first row: its start (see _rollout)
             for j, i in enumerate(todo):
@@ -166,7 +214,7 @@ def simulate_many(patterns: list[Pattern], start: StartState | None = None,
         raise SimulationError(f"{len(bad)} simulation(s) went unstable (divergence or MuJoCo reset): "
                               f"{bad[:10]}", bad)
     common = _common_fields(model)
-    return [_trajectory(model, states, sensor, control, times[:len(states)], common)
+    return [_trajectory(model, states, sensor, control, times[:len(states)], common | {"motion": motion})
             for states, sensor, control, _ in runs]
 
 
@@ -185,11 +233,16 @@ def _rollout(pool, physics, datas, init, controls):
     return rows, after, sensor
 
 
-def _kept_rows(model, sensor) -> list[int]:
+def _kept_rows(model, sensor, motion: str, until: str) -> list[int]:
     """Per jump of a rollout's sensor rows (nbatch, nstep, nsensordata), how many rows a trajectory cut
-    after its first take-off sample keeps (at least 2; all if it never takes off)."""
-    fz, weight = body_outputs(model, sensor).grf[..., 2].sum(axis=-1), body_weight_n(model)
-    cuts = [first_takeoff_sample(f, weight) for f in fz]
+    after its first take-off sample (until "takeoff") or its first touchdown after it ("touchdown")
+    keeps (at least 2; all if there is none)."""
+    outputs = body_outputs(model, sensor)
+    fz, weight = outputs.grf[..., 2].sum(axis=-1), body_weight_n(model)
+    rising = outputs.bcm_vel[..., 2] if motion == "cmj" else [None] * len(fz)
+    cuts = [first_takeoff_sample(f, weight, r) for f, r in zip(fz, rising)]
+    if until == "touchdown":
+        cuts = [first_touchdown_sample(f, weight, k) for f, k in zip(fz, cuts)]
     return [fz.shape[1] if k is None else max(k + 1, 2) for k in cuts]
 
 
@@ -202,20 +255,24 @@ def _stable(init, after, sensor, timestep) -> bool:
     return bool(np.isfinite(sensor.sum()) and np.abs(after[:, 0] - clock).max() <= 1e-9)
 
 
-def simulate(pattern: Pattern, start: StartState | None = None, duration: float = DEFAULT_DURATION_S,
+def simulate(pattern: Pattern, start: StartState | None = None, duration: float | None = None,
              *, model: mujoco.MjModel | None = None, squat_percent: float | None = None,
              landing: bool = False) -> Trajectory:
     """Simulates one pattern (on the calling thread) from `start`, or from the start squat
     `squat_percent` (80..130; a pattern file's PatternFile.start_squat_percent reproduces its jump),
-    or else from the typical squat. With `landing` (experimental) the whole jump with the landing
-    controller, to 0.3 s after it comes to rest (jumpsim.landing; `duration` its own)."""
+    or else from the motion's default start (the typical squat; a countermovement jump's pattern:
+    standing), for `duration` (default: the motion's, DURATIONS_S). With `landing` (experimental) the
+    whole jump with the landing controller, to 0.3 s after it comes to rest (jumpsim.landing;
+    `duration` its own)."""
     if squat_percent is not None:
         if start is not None:
             raise ValueError("simulate: give start or squat_percent, not both")
+        if pattern.motion != "sj":
+            raise ValueError(f"squat_percent = {squat_percent!r}: a {pattern.motion} starts standing, not from a squat")
         start = start_state(squat_percent, model)
     if landing:
         from jumpsim.landing import simulate_whole  # it simulates through this module
-        return simulate_whole([pattern], start or typical_squat(model), model, nthread=0)[0]
+        return simulate_whole([pattern], start or default_start(pattern.motion, model), model, nthread=0)[0]
     return simulate_many([pattern], start, duration, model=model)[0]
 
 
@@ -237,4 +294,4 @@ def _trajectory(model, states, sensor, control, times, common) -> Trajectory:
                       excitation=driven if driven.shape[-1] else control, activation=act[:, 0::2],
                       fiber_length=act[:, 1::2], **body,
                       muscle_names=list(common["muscle_names"]), contact_bodies=list(common["contact_bodies"]),
-                      body_mass_kg=common["body_mass_kg"], gravity=common["gravity"])
+                      body_mass_kg=common["body_mass_kg"], gravity=common["gravity"], motion=common["motion"])

@@ -369,3 +369,158 @@ def test_a_landing_that_is_not_a_boolean_is_a_422_naming_it(client, value):
     [problem] = r.json()["detail"]
     assert problem["field"] == "landing" and problem["value"] == value and problem["allowed"] == "true or false"
     assert problem["message"] == f"landing = {value!r}: must be true or false"
+
+
+# ---- the countermovement jump (motion "cmj", experimental) ------------------------------------------
+# Only behaviour and ranges: the CMJ network may be a small stand-in (depths 95..100) until the real one ships.
+
+CMJ = {"motion": "cmj", "depth_percent": 97, "height_percent": 80}
+
+
+@pytest.fixture(scope="module")
+def cmj_jump(client):
+    response = client.post("/api/jumps", json=CMJ)
+    assert response.status_code == 200, response.text
+    return response.json()
+
+
+def test_a_cmj_request_gives_a_countermovement_jump_with_its_depth_and_dip(cmj_jump, default_jump):
+    j, m = cmj_jump, cmj_jump["metrics"]
+    assert j["motion"] == "cmj" and j["depth_percent"] == 97.0 and j["squat_percent"] is None
+    assert j["height_percent"] == 80.0 and j["landing"] is False and is_id(j["id"]) and j["id"] != default_jump["id"]
+    assert m["motion"] == "cmj" and m["depth_percent"] == 97.0 and m["squat_percent"] is None
+    assert m["took_off"] and m["flight_height_m"] > 0
+    assert m["lowest_bcm_height_m"] < m["start_bcm_height_m"] - 0.1      # it dips from standing
+    assert m["start_bcm_height_m"] > default_jump["metrics"]["start_bcm_height_m"]   # standing, not squatting
+    assert 0 <= m["unloading_grf_bw"] < 1 and m["lowest_bcm_percent"] > 0
+    assert set(j["files"]) == set(FORMATS)
+
+
+def test_the_sj_request_is_unchanged_and_says_its_motion(client, default_jump):
+    assert default_jump["motion"] == "sj" and default_jump["depth_percent"] is None
+    assert default_jump["metrics"]["squat_percent"] == 100.0 and "depth_percent" not in default_jump["metrics"]
+    again = client.post("/api/jumps", json={**GOOD, "motion": "sj"}).json()
+    assert again["id"] == default_jump["id"] and again["cached"]
+
+
+def test_a_cmj_files_and_series_are_its_own(client, cmj_jump):
+    files = {fmt: client.get(link) for fmt, link in cmj_jump["files"].items() if fmt in ("glb", "json")}
+    assert files["json"].json() == cmj_jump["metrics"]
+    assert files["glb"].headers["content-disposition"] == 'attachment; filename="cmj_depth97_height80_jump.glb"'
+    s, m = client.get(cmj_jump["series"]).json(), cmj_jump["metrics"]
+    assert s["motion"] == "cmj" and 0 < s["lowest_bcm_s"] < s["takeoff_s"] == m["takeoff_time_s"]
+    p = s["plots"]
+    k = int(np.searchsorted(p["time_s"], s["lowest_bcm_s"]))
+    assert p["bcm_height_m"][k] == pytest.approx(m["lowest_bcm_height_m"], abs=1e-5)
+    assert p["bcm_height_m"][0] == pytest.approx(m["start_bcm_height_m"], abs=1e-5)
+    assert min(p["vertical_grf_bw"][:k]) == pytest.approx(m["unloading_grf_bw"], abs=1e-3)   # the unloading
+    assert client.get(f"/api/jumps/{cmj_jump['id']}").json()["motion"] == "cmj"
+
+
+def test_a_cmj_video_is_rendered_for_the_cmj(client, cmj_jump):
+    video = client.get(cmj_jump["files"]["mp4"])
+    assert video.status_code == 200 and video.content[4:8] == b"ftyp"
+    assert video.headers["content-disposition"] == 'attachment; filename="cmj_depth97_height80_jump.mp4"'
+
+
+def test_a_cmj_without_a_depth_dips_to_100_percent(client, cmj_jump):
+    r = client.post("/api/jumps", json={"motion": "cmj", "height_percent": 80})
+    assert r.status_code == 200, r.text
+    j = r.json()
+    assert j["depth_percent"] == 100.0 and j["metrics"]["depth_percent"] == 100.0 and j["id"] != cmj_jump["id"]
+
+
+def test_the_id_tells_the_motion_and_the_depth():
+    versions = {"jumpsim": "0.1.0", "model": "a" * 16, "network": "b" * 16}
+    sj = cache_key(100.0, 80.0, versions)
+    cmj = cache_key(None, 80.0, versions, motion="cmj", depth_percent=100.0)
+    assert is_id(cmj) and cmj != sj
+    assert cmj != cache_key(None, 80.0, versions, motion="cmj", depth_percent=95.0)
+    assert cmj == cache_key(None, 80, dict(versions), motion="cmj", depth_percent=100)
+
+
+MOTIONS_ALLOWED = "'sj' (squat jump) or 'cmj' (countermovement jump)"
+CMJ_BAD = [
+    ({**CMJ, "motion": "squat"}, "motion", "squat", MOTIONS_ALLOWED),
+    ({**CMJ, "motion": 1}, "motion", 1, MOTIONS_ALLOWED),
+    ({**CMJ, "motion": None}, "motion", None, MOTIONS_ALLOWED),
+    ({**CMJ, "depth_percent": 79}, "depth_percent", 79, "[80, 120] %"),
+    ({**CMJ, "depth_percent": 120.5}, "depth_percent", 120.5, "[80, 120] %"),
+    ({**CMJ, "depth_percent": "95"}, "depth_percent", "95", "[80, 120] %"),
+    ({**CMJ, "depth_percent": True}, "depth_percent", True, "[80, 120] %"),
+    ({**CMJ, "depth_percent": None}, "depth_percent", None, "[80, 120] %"),
+    ({**CMJ, "squat_percent": 100}, "squat_percent", 100, "not given with motion 'cmj'"),
+    ({"motion": "cmj", "squat_percent": 95, "height_percent": 80}, "squat_percent", 95, "takes depth_percent"),
+    ({**GOOD, "depth_percent": 95}, "depth_percent", 95, "not given with motion 'sj'"),
+    ({**GOOD, "motion": "sj", "depth_percent": 95}, "depth_percent", 95, "takes squat_percent"),
+]
+
+
+@pytest.mark.parametrize("body, field, value, allowed", CMJ_BAD)
+def test_a_bad_motion_or_start_is_a_422_naming_field_value_and_what_is_allowed(client, body, field, value, allowed):
+    r = client.post("/api/jumps", json=body)
+    assert r.status_code == 422, r.text
+    [problem] = r.json()["detail"]
+    assert problem["field"] == field and problem["value"] == value
+    assert allowed in problem["allowed"] and allowed in problem["message"]
+    assert problem["message"].startswith(f"{field} = ")
+
+
+def test_the_fields_of_a_request_name_the_motion_and_the_depth(client):
+    r = client.post("/api/jumps", json={**CMJ, "squat": 95})
+    [problem] = r.json()["detail"]
+    assert problem["message"].endswith("the fields are squat_percent, height_percent, motion, depth_percent, landing")
+
+
+def test_the_cmj_start_posture_is_standing_and_says_the_dips_lowest_bcm(client, cmj_jump, default_jump):
+    r = client.get("/api/pose?motion=cmj&depth_percent=97")
+    assert r.status_code == 200, r.text
+    pose, m = r.json(), cmj_jump["metrics"]
+    assert pose["motion"] == "cmj" and pose["start"] == "standing" and pose["depth_percent"] == 97.0
+    assert pose["bcm_height_m"] == pytest.approx(m["start_bcm_height_m"], abs=1e-9)
+    assert pose["lowest_bcm_height_m"] < pose["bcm_height_m"] and pose["knee_flexion_deg"] < 10
+    default = client.get("/api/pose?motion=cmj").json()
+    assert default["depth_percent"] == 100.0 and default["joints"] == pose["joints"]   # standing at any depth
+    squat = client.get("/api/pose?squat_percent=100").json()
+    assert squat["motion"] == "sj" and squat["start"] == "squat"
+
+
+@pytest.mark.parametrize("query, field, value, says", [
+    ("?motion=cmj&squat_percent=95", "squat_percent", 95.0, "not given with motion 'cmj'"),
+    ("?motion=cmj&depth_percent=130", "depth_percent", 130.0, "[80, 120] %"),
+    ("?motion=jump", "motion", "jump", MOTIONS_ALLOWED),
+    ("?squat_percent=95&depth_percent=95", "depth_percent", 95.0, "not given with motion 'sj'"),
+])
+def test_a_bad_cmj_pose_query_is_a_422_naming_field_value_and_what_is_allowed(client, query, field, value, says):
+    r = client.get(f"/api/pose{query}")
+    assert r.status_code == 422
+    [problem] = r.json()["detail"]
+    assert problem["field"] == field and problem["value"] == value and says in problem["message"]
+
+
+def test_the_cmj_network_must_be_a_cmj_one_and_without_one_the_server_makes_squat_jumps(tmp_path, monkeypatch,
+                                                                                        network_option):
+    from fastapi.testclient import TestClient
+    from jumpsim.shipped import NETWORKS
+    from jumpsim.train.network import NetworkError
+    from jumpsim.web import app as web_app
+    sj_network = network_option or str(NETWORKS["sj"])
+    with pytest.raises(NetworkError, match="a squat jump network"):
+        web_app.network_file(sj_network, "cmj")
+    with pytest.raises(NetworkError, match="cmj_network .*: no such file"):
+        web_app.network_file(tmp_path / "none.json", "cmj")
+    monkeypatch.setitem(web_app.NETWORKS, "cmj", tmp_path / "none.json")   # as if none were shipped
+    assert web_app.network_file(None, "cmj") is None
+    with TestClient(web_app.create_app(network_option, processes=1, cache_size=2)) as c:
+        r = c.post("/api/jumps", json=CMJ)
+        assert r.status_code == 503 and "no countermovement-jump network" in r.json()["detail"]
+        assert "network_cmj" not in c.get("/api/health").json()["versions"]
+
+
+def test_the_openapi_page_documents_the_motion_and_the_depth(client):
+    spec = client.get("/openapi.json").json()
+    request = spec["components"]["schemas"]["JumpRequest"]["properties"]
+    assert request["motion"]["enum"] == ["sj", "cmj"] and request["motion"]["default"] == "sj"
+    assert (request["depth_percent"]["minimum"], request["depth_percent"]["maximum"]) == (80, 120)
+    params = {p["name"] for p in spec["paths"]["/api/pose"]["get"]["parameters"]}
+    assert params == {"squat_percent", "motion", "depth_percent"}

@@ -1,7 +1,8 @@
 """The page in a real browser (issue 20): Playwright driving Debian's Chromium against `jumpsim serve`.
 
 It opens the page (the default jump already playing), moves both sliders (the start posture shows),
-generates, and checks what a person would see: the body drawn on the canvas (pixels, with and
+generates, and checks what a person would see (also for the countermovement jump: the motion choice,
+the depth slider, the dip's figures and the dip in the view): the body drawn on the canvas (pixels, with and
 without the figure), the scrub bar moving it up into the flight, the plots following the time, the
 metrics, and a GLB download that the Khronos validator passes; at 1280x720 and in a narrow window.
 Screenshots go to $JUMPSIM_WEB_SCREENSHOTS if set (docs/ for the README), else to a temporary folder.
@@ -206,6 +207,56 @@ def test_the_page_at_1280x720_keeps_the_view_and_the_inputs_in_sight(page, shots
     assert view["y"] + view["height"] <= 720 and view["width"] >= 600
     assert page.locator("#generate").bounding_box()["y"] < view["y"]
     page.screenshot(path=str(shots / "web_page.png"))
+
+
+def test_the_countermovement_jump_turns_the_squat_slider_into_the_dip_depth_and_shows_its_dip(page, server,
+                                                                                                tmp_path):
+    page.check("input[name=motion][value=cmj]")
+    assert page.text_content("#start-label") == "Dip depth" and "dip's lowest BCM" in page.text_content("#start-hint")
+    assert page.get_attribute("#squat-range", "max") == "120" and page.get_attribute("#squat-number", "max") == "120"
+    assert page.input_value("#squat-number") == "100"
+    page.wait_for_function("document.body.dataset.preview === 'cmj 100'", timeout=WAIT_MS)
+    page.focus("#squat-range")
+    for _ in range(3):
+        page.keyboard.press("ArrowLeft")
+    assert page.input_value("#squat-number") == "97"
+    page.wait_for_function("document.body.dataset.preview === 'cmj 97'", timeout=WAIT_MS)
+    assert "Start posture: standing" in page.text_content("#viewer-note")
+    page.fill("#squat-number", "98")                   # the number field sets the slider too
+    assert page.input_value("#squat-range") == "98"
+    page.fill("#squat-number", "97")
+    page.click("#generate")
+    page.wait_for_function("document.body.dataset.state === 'ready' && jumpsim.state.jump.motion === 'cmj'",
+                           timeout=WAIT_MS)
+    jump = page.evaluate("jumpsim.state.jump")
+    m = jump["metrics"]
+    assert jump["depth_percent"] == 97 and m["motion"] == "cmj"
+    assert page.text_content("#status").startswith("Countermovement jump, depth 97 %, height 90 %")
+    # what only a countermovement jump has: its dip's figures and the dip in the 3D view
+    assert page.text_content("dd[data-metric=lowest_bcm_height_m]") == f"{m['lowest_bcm_height_m']:.3f} m"
+    assert page.text_content("dd[data-metric=unloading_grf_bw]") == f"{m['unloading_grf_bw']:.2f} BW"
+    assert page.text_content("dd[data-metric=depth_percent]") == "97 %"
+    assert "dip" in page.text_content("#plot-bcm .u-title")
+    lowest = _series(server, jump)["lowest_bcm_s"]
+    page.click("#play") if page.evaluate("jumpsim.state.playing") else None
+    _seek(page, 0.0)
+    standing = _figure(page)
+    _seek(page, lowest)
+    dipped = _figure(page)
+    top = lambda mask: int(np.nonzero(mask.any(axis=1))[0][0])  # noqa: E731
+    assert standing.mean() > 0.01 and top(dipped) > top(standing) + 15, "in the dip the head is well below standing"
+    with page.expect_download() as info:
+        page.click("a[data-format=glb]")
+    assert info.value.suggested_filename == "cmj_depth97_height90_jump.glb"
+    page.check("#landing")                             # land and stand works with the CMJ too
+    page.click("#generate")
+    page.wait_for_function("document.body.dataset.state === 'ready' && jumpsim.state.jump.landing === true "
+                           "&& jumpsim.state.jump.motion === 'cmj'", timeout=WAIT_MS)
+    assert page.locator("[data-metric=touchdown_time_s]").count() == 1
+    page.uncheck("#landing")
+    page.check("input[name=motion][value=sj]")         # back: the squat slider, with its own value
+    assert page.text_content("#start-label") == "Start squat" and page.input_value("#squat-number") == "95"
+    assert page.get_attribute("#squat-range", "max") == "130"
 
 
 def test_the_page_works_in_a_narrow_window(browser, server, shots):

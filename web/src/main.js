@@ -4,15 +4,31 @@ import { Viewer } from "./viewer.js";
 import { Plots } from "./plots.js";
 
 const $ = (id) => document.getElementById(id);
-const DEFAULT = { squat_percent: 100, height_percent: 80 };
+const DEFAULT = { motion: "sj", squat_percent: 100, height_percent: 80 };
 const POSE_DELAY_MS = 250;
+// The start slider (#squat-range, #squat-number) by motion: the squat jump's start squat, or the
+// countermovement jump's dip depth (its lowest BCM on the squat's scale); each keeps its own value.
+const START = {
+  sj: { key: "squat_percent", min: 80, max: 130, value: 100, label: "Start squat",
+        hint: "BCM height, % of the typical squat (lower is deeper)", aria: "Start squat in %",
+        height: "% of the maximal jump from that squat" },
+  cmj: { key: "depth_percent", min: 80, max: 120, value: 100, label: "Dip depth",
+         hint: "the dip's lowest BCM height, % of the typical squat (lower is deeper)", aria: "Dip depth in %",
+         height: "% of the maximal countermovement jump to that depth" },
+};
+const MOTION_NAMES = { sj: "Squat jump", cmj: "Countermovement jump" };
 
 const METRICS = [
   ["flight_height_m", "flight height", (v) => `${v.toFixed(3)} m`],
   ["target_flight_height_m", "target flight height", (v) => `${v.toFixed(3)} m`],
-  ["max_flight_height_m", "maximal flight, this squat", (v) => `${v.toFixed(3)} m`],
+  ["max_flight_height_m", { sj: "maximal flight, this squat", cmj: "maximal flight, this depth" },
+   (v) => `${v.toFixed(3)} m`],
   ["apex_bcm_height_m", "apex BCM height", (v) => `${v.toFixed(3)} m`],
-  ["start_bcm_height_m", "start BCM height", (v) => `${v.toFixed(3)} m`],
+  ["start_bcm_height_m", { sj: "start BCM height", cmj: "start BCM height, standing" }, (v) => `${v.toFixed(3)} m`],
+  ["lowest_bcm_height_m", "lowest BCM height, in the dip", (v) => `${v.toFixed(3)} m`],
+  ["lowest_bcm_percent", "lowest BCM, % of the typical squat", (v) => `${v.toFixed(1)} %`],
+  ["depth_percent", "dip depth asked", (v) => `${v} %`],
+  ["unloading_grf_bw", "unloading: least vertical GRF in the dip", (v) => `${v.toFixed(2)} BW`],
   ["takeoff_time_s", "take-off", (v) => `${v.toFixed(3)} s`],
   ["pushoff_duration_s", "push-off duration", (v) => `${v.toFixed(3)} s`],
   ["takeoff_vertical_velocity_mps", "take-off velocity", (v) => `${v.toFixed(2)} m/s`],
@@ -56,9 +72,43 @@ async function api(url, options) {
   return response;
 }
 
+function motion() {
+  return document.querySelector("input[name=motion]:checked").value;
+}
+
 function inputs() {
-  return { squat_percent: Number($("squat-number").value), height_percent: Number($("height-number").value),
+  const m = motion();
+  return { motion: m, [START[m].key]: Number($("squat-number").value), height_percent: Number($("height-number").value),
            landing: $("landing").checked };
+}
+
+// A jump's start in words: "Squat 95 %" or "Countermovement jump, depth 95 %".
+function startText(v) {
+  return v.motion === "cmj" ? `Countermovement jump, depth ${v.depth_percent} %` : `Squat ${v.squat_percent} %`;
+}
+
+// The start of a download's name, as the server's: squat95_height90_ or cmj_depth95_height90_.
+function fileStem(jump) {
+  const start = jump.motion === "cmj" ? `cmj_depth${jump.depth_percent}` : `squat${jump.squat_percent}`;
+  return `${start}_height${jump.height_percent}_`;
+}
+
+// The motion choice: the start slider becomes the squat's or the dip depth's, with its range and value.
+function setMotion(m) {
+  const field = $("start-field"), range = $("squat-range"), number = $("squat-number");
+  const before = field.dataset.motion;
+  if (before !== m && START[before] && number.checkValidity()) START[before].value = Number(number.value);
+  const spec = START[m];
+  for (const el of [range, number]) { el.min = String(spec.min); el.max = String(spec.max); }
+  range.value = String(spec.value);
+  number.value = String(spec.value);
+  number.setAttribute("aria-label", spec.aria);
+  $("start-label").textContent = spec.label;
+  $("start-hint").textContent = spec.hint;
+  $("height-hint").textContent = spec.height;
+  field.dataset.motion = m;
+  document.querySelector(`input[name=motion][value=${m}]`).checked = true;
+  document.body.dataset.motion = m;
 }
 
 // The slider and its numeric field show the same value.
@@ -70,27 +120,33 @@ function pairUp(name, onChange) {
 }
 
 function setInputs(v) {
-  for (const [name, key] of [["squat", "squat_percent"], ["height", "height_percent"]]) {
-    $(`${name}-range`).value = v[key];
-    $(`${name}-number`).value = v[key];
-  }
+  START[v.motion].value = v[START[v.motion].key];
+  setMotion(v.motion);
+  $("height-range").value = v.height_percent;
+  $("height-number").value = v.height_percent;
 }
 
 let poseTimer = null;
 function previewPosture() {
   clearTimeout(poseTimer);
   poseTimer = setTimeout(async () => {
-    const squat = Number($("squat-number").value), seq = ++state.poseSeq;
+    const m = motion(), value = Number($("squat-number").value), seq = ++state.poseSeq;
     if (!$("squat-number").checkValidity()) return;
-    note(`Start posture at ${squat} % squat: solving its static equilibrium…`);
+    const cmj = m === "cmj";
+    const query = cmj ? `motion=cmj&depth_percent=${encodeURIComponent(value)}`
+                      : `squat_percent=${encodeURIComponent(value)}`;
+    note(cmj ? "Start posture of the countermovement jump: standing…"
+             : `Start posture at ${value} % squat: solving its static equilibrium…`);
     try {
-      const posture = await (await api(`/api/pose?squat_percent=${encodeURIComponent(squat)}`)).json();
+      const posture = await (await api(`/api/pose?${query}`)).json();
       if (seq !== state.poseSeq) return;            // a newer slider position or a new jump
       pause();
       viewer.showPosture(posture);
-      document.body.dataset.preview = String(squat);
-      note(`Start posture at ${squat} % squat: knees flexed ${posture.knee_flexion_deg.toFixed(1)}°, `
-           + `BCM ${posture.bcm_height_m.toFixed(3)} m. Press Generate for the jump.`);
+      document.body.dataset.preview = cmj ? `cmj ${value}` : String(value);
+      const held = `knees flexed ${posture.knee_flexion_deg.toFixed(1)}°, BCM ${posture.bcm_height_m.toFixed(3)} m`;
+      note(cmj ? `Start posture: standing (${held}); the dip goes down to a BCM height of `
+                 + `${posture.lowest_bcm_height_m.toFixed(3)} m (${value} % depth). Press Generate for the jump.`
+               : `Start posture at ${value} % squat: ${held}. Press Generate for the jump.`);
     } catch (err) {
       if (seq === state.poseSeq) note(`Start posture: ${err.message}`);
     }
@@ -107,7 +163,9 @@ async function generate() {
   state.poseSeq++;                                   // a posture still on its way is not shown
   $("generate").disabled = true;
   document.body.dataset.state = "generating";
-  status(`Generating the jump from a ${body.squat_percent} % squat to ${body.height_percent} % height…`);
+  status(body.motion === "cmj"
+    ? `Generating the countermovement jump to a ${body.depth_percent} % dip and ${body.height_percent} % height…`
+    : `Generating the jump from a ${body.squat_percent} % squat to ${body.height_percent} % height…`);
   const started = performance.now();
   try {
     const jump = await (await api("/api/jumps", { method: "POST", headers: { "Content-Type": "application/json" },
@@ -117,7 +175,7 @@ async function generate() {
     if (seq !== state.jumpSeq) return;
     await show(jump, glb, series);
     const took = ((performance.now() - started) / 1000).toFixed(1);
-    status(`Squat ${jump.squat_percent} %, height ${jump.height_percent} %: flight height `
+    status(`${startText(jump)}, height ${jump.height_percent} %: flight height `
            + `${jump.metrics.flight_height_m.toFixed(3)} m (${jump.cached ? "made before" : "generated"}, ${took} s).`);
     document.body.dataset.state = "ready";
   } catch (err) {
@@ -148,7 +206,7 @@ function showMetrics(jump) {
     const v = jump.metrics[key];
     if (v == null) continue;
     const dt = document.createElement("dt"), dd = document.createElement("dd");
-    dt.textContent = label;
+    dt.textContent = typeof label === "string" ? label : label[jump.motion ?? "sj"];
     dd.textContent = format(v);
     dd.dataset.metric = key;
     dl.append(dt, dd);
@@ -179,7 +237,7 @@ async function renderMp4() {
     const blob = await (await api(jump.files.mp4)).blob();
     const a = document.createElement("a");
     a.href = URL.createObjectURL(blob);
-    a.download = `squat${jump.squat_percent}_height${jump.height_percent}_jump.mp4`;
+    a.download = `${fileStem(jump)}jump.mp4`;
     a.textContent = "MP4 video";
     $("mp4-status").replaceChildren("Ready: ", a);
     a.click();
@@ -229,6 +287,9 @@ function tick(now) {
 }
 
 pairUp("squat", previewPosture);
+for (const radio of document.querySelectorAll("input[name=motion]")) {
+  radio.addEventListener("change", () => { setMotion(radio.value); previewPosture(); });
+}
 pairUp("height", () => {});
 $("generate").addEventListener("click", generate);
 $("play").addEventListener("click", () => (state.playing ? pause() : play()));

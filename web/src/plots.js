@@ -1,5 +1,6 @@
 // The plots beside the 3D view (uPlot): vertical GRF, joint angles, BCM height, each with the
-// playback time as its cursor; a click on a plot moves the playback there.
+// playback time as its cursor; a click on a plot moves the playback there. Dashed: the take-off;
+// dotted (a countermovement jump): the dip's lowest BCM.
 import uPlot from "uplot";
 import "uplot/dist/uPlot.min.css";
 
@@ -11,24 +12,30 @@ const PLOTS = [
     series: [["hip_flexion_r_deg", "hip flexion", "#2f6fde"], ["knee_angle_r_deg", "knee angle", "#d9480f"],
              ["ankle_angle_r_deg", "ankle angle", "#2b8a3e"]] },
   { id: "plot-bcm", title: "Body centre of mass height", unit: "m",
+    cmjTitle: "Body centre of mass height (dotted: the dip's lowest)",
     series: [["bcm_height_m", "BCM height", "#a67c00"]] },
 ];
+const TAKEOFF = { colour: "#888", dash: [5, 4] };
+const LOWEST = { colour: "#a67c00", dash: [2, 3] };
 
-function takeoffMarker(getTakeoff) {
+// Vertical lines at the times of getMarkers(): [{t, colour, dash}].
+function markers(getMarkers) {
   return {
     hooks: {
       drawAxes: (u) => {
-        const t = getTakeoff();
-        if (t == null) return;
-        const x = u.valToPos(t, "x", true), { top, height } = u.bbox, ctx = u.ctx;
-        ctx.save();
-        ctx.strokeStyle = "#888";
-        ctx.setLineDash([5, 4]);
-        ctx.beginPath();
-        ctx.moveTo(x, top);
-        ctx.lineTo(x, top + height);
-        ctx.stroke();
-        ctx.restore();
+        const { top, height } = u.bbox, ctx = u.ctx;
+        for (const { t, colour, dash } of getMarkers()) {
+          if (t == null) continue;
+          const x = u.valToPos(t, "x", true);
+          ctx.save();
+          ctx.strokeStyle = colour;
+          ctx.setLineDash(dash);
+          ctx.beginPath();
+          ctx.moveTo(x, top);
+          ctx.lineTo(x, top + height);
+          ctx.stroke();
+          ctx.restore();
+        }
       },
     },
   };
@@ -38,7 +45,7 @@ export class Plots {
   constructor(onSeek) {
     this.onSeek = onSeek;
     this.plots = [];
-    this.takeoff = null;
+    this.marks = [];
   }
 
   #width(el) {
@@ -46,21 +53,21 @@ export class Plots {
   }
 
   show(series) {
-    this.takeoff = series.takeoff_s;
-    const time = series.plots.time_s;
+    this.marks = [{ t: series.takeoff_s, ...TAKEOFF }, { t: series.lowest_bcm_s ?? null, ...LOWEST }];
+    const cmj = series.motion === "cmj", time = series.plots.time_s;
     for (const p of this.plots) p.destroy();
     this.plots = PLOTS.map((spec) => {
       const el = document.getElementById(spec.id);
       el.replaceChildren();
       const opts = {
-        title: spec.title, width: this.#width(el), height: PLOT_HEIGHT,
+        title: cmj && spec.cmjTitle ? spec.cmjTitle : spec.title, width: this.#width(el), height: PLOT_HEIGHT,
         cursor: { y: false, drag: { x: false, y: false }, points: { size: 6 } },
         scales: { x: { time: false } },
         axes: [{ label: "time [s]", size: 36 }, { label: spec.unit, size: 52, space: 16 }],
         series: [{ label: "t [s]", value: (u, v) => (v == null ? "–" : v.toFixed(3)) },
                  ...spec.series.map(([, label, stroke]) => ({ label, stroke, width: 1.5,
                    value: (u, v) => (v == null ? "–" : v.toFixed(2)) }))],
-        plugins: [takeoffMarker(() => this.takeoff)],
+        plugins: [markers(() => this.marks)],
       };
       const u = new uPlot(opts, [time, ...spec.series.map(([key]) => series.plots[key])], el);
       u.over.addEventListener("click", (e) => this.onSeek(u.posToVal(e.offsetX, "x")));

@@ -30,6 +30,10 @@ DEFAULT_SIGMA0 = 0.15  # in normalised coordinates (a fraction of each parameter
 # From a start that is already a good jump (a shipped optimum or a blend of two) a step of 0.15
 # leaves its basin and finds nothing better; small steps refine it (docs/optimal-jumps.md).
 REFINE_SIGMA0 = 0.02
+# A countermovement jump's search from its naive start: measured when its times spanned 1 s, 0.15 of the
+# range moved every switch by 150 ms and 5000 simulations found nothing better than the start; 0.03 rose
+# 11 cm in 3000 (docs/cmj.md)
+CMJ_SIGMA0 = 0.03
 
 
 class SeededRandn:

@@ -12,6 +12,16 @@ miss (objectives.py):
     did so would land on their back;
   - it is a squat jump: the BCM sinks at most 2 mm before it rises (metrics); a dip makes it a
     countermovement jump, a different task (REFERENCE.md section 6).
+A countermovement jump (CMJ_FORM_LIMITS) keeps the first two and, in place of the third, dips to
+the depth it was asked for: its lowest BCM on the ground within 10 mm of the target height
+(depth_measures gives the measure its target), each mm beyond costing 1 cm of apex as the others do
+(at 1 cm per cm the search gave up 6-7 cm of depth at 80 and 120 % for a better jump; docs/cmj.md).
+A search from the naive start first holds the depth loosely (CMJ_APPROACH_LIMITS: 1 cm of apex per
+cm beyond 1 cm): held tightly from there it settles on a poor jump (0.296 m at 100 %, against 0.410 m).
+And its heels stay down in the dip: from the start to the lowest BCM they rise at most 5 mm (unloaded to a third of
+body weight, the sole's springs alone let them rise 2 mm). Without the limit the maximal search
+lifted them 32 mm while the body fell and let them slam down at 1.4 m/s: a 9.9 BW spike that braked
+the dip, which people's heel pads and shins would not take.
 The maximal jump also finishes its hip extension before take-off, as the paper's does
 (MAXIMAL_FORM_LIMITS):
   - the muscles' net hip moment stops extending at least 5 ms before take-off (hip_push_lead_s), so
@@ -31,6 +41,13 @@ FORM_LIMITS = {"off_sagittal_deg": 10.0, "flight_rotation_deg": 10.0, "countermo
 HIP_LEAD_S = 0.005  # the net hip moment stops extending at least this long before take-off
 MAXIMAL_FORM_LIMITS = FORM_LIMITS | {"hip_extending_late_ms": 0.0, "hip_at_takeoff_deg": 8.5}
 FORM_PENALTY_CAP = 100.0       # units: keeps every penalised score better than an unstable one
+DEPTH_TOLERANCE_MM = 10.0      # a countermovement jump's lowest BCM this close to the depth asked for
+HEEL_LIFT_MM = 5.0             # a countermovement jump's heels rise at most this far in its dip
+CMJ_FORM_LIMITS = {k: v for k, v in FORM_LIMITS.items() if k != "countermovement_mm"} | {
+    "depth_miss_mm": DEPTH_TOLERANCE_MM, "heel_lift_mm": HEEL_LIFT_MM}
+CMJ_APPROACH_LIMITS = {"depth_miss_cm": DEPTH_TOLERANCE_MM / 10.0}  # the depth held loosely, in cm
+CMJ_MAXIMAL_FORM_LIMITS = CMJ_FORM_LIMITS | {k: MAXIMAL_FORM_LIMITS[k] for k in ("hip_extending_late_ms",
+                                                                                  "hip_at_takeoff_deg")}
 
 
 def hip_push_lead_s(jump: Analysis, window_s: float) -> float | None:
@@ -63,11 +80,20 @@ FORM_MEASURES = {
     "countermovement_mm": lambda jump: 1000.0 * jump.countermovement_m,
     "hip_extending_late_ms": _hip_extending_late_ms,
     "hip_at_takeoff_deg": _hip_at_takeoff_deg,
+    "heel_lift_mm": lambda jump: 1000.0 * jump.heel_lift_m,
 }
 
 
-def form_excess(jump: Analysis, limits: dict) -> tuple[dict, float]:
-    """The form measures named in `limits` and their summed excess over those limits, capped."""
-    measured = {k: FORM_MEASURES[k](jump) for k in limits}
+def depth_measures(lowest_bcm_m: float) -> dict:
+    """FORM_MEASURES with the countermovement jump's depth miss: how far (mm, and in cm) its lowest
+    BCM on the ground is from `lowest_bcm_m`, above or below."""
+    miss = lambda jump: abs(jump.lowest_bcm_m - lowest_bcm_m)  # noqa: E731
+    return FORM_MEASURES | {"depth_miss_mm": lambda jump: 1000.0 * miss(jump), "depth_miss_cm": lambda jump: 100.0 * miss(jump)}
+
+
+def form_excess(jump: Analysis, limits: dict, measures: dict = FORM_MEASURES) -> tuple[dict, float]:
+    """The form measures named in `limits` (computed by `measures`) and their summed excess over those
+    limits, capped."""
+    measured = {k: measures[k](jump) for k in limits}
     excess = sum(max(measured[k] - limit, 0.0) for k, limit in limits.items())
     return measured, min(excess, FORM_PENALTY_CAP)

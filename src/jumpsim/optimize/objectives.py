@@ -5,10 +5,13 @@ MuJoCo's native threads through `simulate_many`). All scores are minimised and a
     obj = TargetHeight(start, flight_height_m=0.3)  # score = effort, + a dominating penalty off target
     scores = obj(X)                                 # X: (m, 39) pattern vectors -> (m,) scores
     TargetHeight(start, 0.3, space=MotorProgram(maximal))  # X: (m, 2) amplitude gains (space.py)
+    MaxHeight(standing, **countermovement_form(0.72, maximal=True), space=CMJ_FULL)   # a CMJ to 0.72 m
 
 Both ask for a jump a person would make, with limits on its form (form.py: legs in their plane, an
 upright flight, no countermovement; for the maximal jump also the hip's extension finished before
 take-off), each unit (deg, mm, ms) beyond a limit penalised as 1 cm of apex or 1 mm of height miss.
+A countermovement jump's (countermovement_form) has the same limits but the dip's: its lowest BCM
+within 10 mm of the depth asked for.
 
 Robustness: if a simulation goes unstable (`SimulationError`), the batch is simulated again without
 the unstable patterns (simulations are independent and bit-identical in any batch), and the
@@ -26,7 +29,8 @@ from jumpsim.checks import number_in
 from jumpsim.metrics import Analysis
 from jumpsim.model import build
 from jumpsim.muscles import MuscleTable
-from jumpsim.optimize.form import FORM_LIMITS, MAXIMAL_FORM_LIMITS, form_excess
+from jumpsim.optimize.form import (CMJ_APPROACH_LIMITS, CMJ_FORM_LIMITS, CMJ_MAXIMAL_FORM_LIMITS, FORM_LIMITS, FORM_MEASURES,
+                                   MAXIMAL_FORM_LIMITS, depth_measures, form_excess)
 from jumpsim.optimize.space import FULL, FullSpace, MotorProgram
 from jumpsim.pattern import Pattern
 from jumpsim.simulate import DEFAULT_DURATION_S, SimulationError, Trajectory, simulate_many
@@ -54,6 +58,15 @@ def check_effort(effort: str) -> str:
     if effort not in EFFORT_WEIGHTS:
         raise ValueError(f"effort = {effort!r}: allowed {' | '.join(EFFORT_WEIGHTS)}")
     return effort
+
+
+def countermovement_form(lowest_bcm_m: float, maximal: bool, approach: bool = False) -> dict:
+    """The form settings (limits, measures) of a countermovement jump to this lowest BCM height (m),
+    for MaxHeight (maximal) or TargetHeight; `approach`: the depth held loosely (CMJ_APPROACH_LIMITS)."""
+    limits = CMJ_MAXIMAL_FORM_LIMITS if maximal else CMJ_FORM_LIMITS
+    if approach:
+        limits = {k: v for k, v in limits.items() if k != "depth_miss_mm"} | CMJ_APPROACH_LIMITS
+    return {"limits": limits, "measures": depth_measures(lowest_bcm_m)}
 
 
 def simulate_robust(patterns: list[Pattern], start, duration: float, model: mujoco.MjModel,
@@ -166,12 +179,13 @@ class MaxHeight(JumpObjective):
     # stalled ones slower (bench/optimize.py, docs/optimal-jumps.md)
     restart_stall = (2000, 0.001)
 
-    def __init__(self, start, *, rotation_margin_deg: float = 0.0, **settings):
+    def __init__(self, start, *, rotation_margin_deg: float = 0.0, limits: dict = MAXIMAL_FORM_LIMITS,
+                 measures: dict = FORM_MEASURES, **settings):
         super().__init__(start, **settings)
         # a margin below the flight-rotation limit: patterns interpolated between maximal jumps at the
         # limit (the network's) turn a little more than either
-        self.limits = MAXIMAL_FORM_LIMITS | {
-            "flight_rotation_deg": MAXIMAL_FORM_LIMITS["flight_rotation_deg"] - rotation_margin_deg}
+        self.limits = limits | {"flight_rotation_deg": limits["flight_rotation_deg"] - rotation_margin_deg}
+        self.measures = measures
 
     def simulate(self, patterns):
         """Up to take-off only: the score needs no more, and a simulation that goes unstable later (in
@@ -189,7 +203,7 @@ class MaxHeight(JumpObjective):
         if traj is None:
             return Evaluation(UNSTABLE_SCORE_MAX, False, False, float("nan"), 0.0)
         jump = Analysis(traj, self.model)
-        form, excess = form_excess(jump, self.limits)
+        form, excess = form_excess(jump, self.limits, self.measures)
         return Evaluation(-jump.apex_m + FORM_APEX_M_PER_UNIT * excess, True, jump.takeoff is not None,
                           jump.apex_m, jump.flight_height_m, form=form)
 
@@ -225,8 +239,10 @@ class TargetHeight(JumpObjective):
     """
     name = "target_height"
 
-    def __init__(self, start, flight_height_m: float, effort: str = DEFAULT_EFFORT, **kwargs):
+    def __init__(self, start, flight_height_m: float, effort: str = DEFAULT_EFFORT, *, limits: dict = FORM_LIMITS,
+                 measures: dict = FORM_MEASURES, **kwargs):
         super().__init__(start, **kwargs)
+        self.limits, self.measures = limits, measures
         self.target = number_in("flight_height_m", flight_height_m, 0.0, float("inf"), " m", lo_open=True)
         weights = EFFORT_WEIGHTS[check_effort(effort)](MuscleTable.of(self.model))
         self.weights = weights / weights.sum()
@@ -254,8 +270,8 @@ class TargetHeight(JumpObjective):
         jump = Analysis(traj, self.model)
         took_off = jump.takeoff_index is not None
         # a jump that never takes off counts as this far below the ground: ordered by how high it got
-        h_equivalent = jump.flight_height_m if took_off else -(NO_TAKEOFF_REFERENCE_M - float(traj.bcm_pos[:, 2].max()))
-        form, excess = form_excess(jump, FORM_LIMITS)
+        h_equivalent = jump.flight_height_m if took_off else -(NO_TAKEOFF_REFERENCE_M - jump.apex_m)
+        form, excess = form_excess(jump, self.limits, self.measures)
         miss = abs(h_equivalent - self.target) + FORM_MISS_M_PER_UNIT * excess
         return Evaluation(self._penalised(effort, miss), True, took_off, jump.apex_m, jump.flight_height_m, effort,
                           form)

@@ -12,17 +12,20 @@ from __future__ import annotations
 from jumpsim.optimize.base import OptimizerResult
 from jumpsim.optimize.bremermann import minimize_bremermann
 from jumpsim.optimize.checkpoint import Checkpointer
-from jumpsim.optimize.cmaes import DEFAULT_SIGMA0, REFINE_SIGMA0, minimize_cma
+from jumpsim.optimize.cmaes import CMJ_SIGMA0, DEFAULT_SIGMA0, REFINE_SIGMA0, minimize_cma
 
 
 class CMAES:
-    """pycma's CMA-ES (cmaes.py); small first steps when refining a good jump, restarts when stalled."""
+    """pycma's CMA-ES (cmaes.py); small first steps when refining a good jump (a countermovement
+    jump's: always smaller, its times span 1.5 s), restarts when stalled."""
     name = "cma"
     label = "CMA-ES"
 
     def settings(self, plan) -> dict:
         stall = plan.objective.restart_stall if plan.request.restarts else None
-        return {"popsize": plan.request.popsize, "sigma0": REFINE_SIGMA0 if plan.refine else DEFAULT_SIGMA0,
+        full_cmj = plan.request.motion == "cmj" and plan.objective.space.name == "free"
+        sigma0 = REFINE_SIGMA0 if plan.refine else CMJ_SIGMA0 if full_cmj else DEFAULT_SIGMA0
+        return {"popsize": plan.request.popsize, "sigma0": sigma0,
                 "stall": None if stall is None else list(stall)}
 
     def minimize(self, plan, checkpointer: Checkpointer | None, progress: bool) -> OptimizerResult:

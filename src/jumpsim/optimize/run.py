@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import json
 import os
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from threadpoolctl import threadpool_limits
@@ -33,9 +33,10 @@ from jumpsim.optimize.objectives import TargetHeight, simulate_robust
 from jumpsim.optimize.plan import SearchPlan, needs_maximal_pattern, plan_search
 from jumpsim.optimize.request import Request
 from jumpsim.optimize import starts
-from jumpsim.pattern import Pattern
+from jumpsim.pattern import PATTERN_TYPES, Pattern
 
 MAX_STAGE_SUFFIX = ".max_height.json"
+APPROACH_SUFFIX = ".depth_approach.json"
 
 
 @dataclass
@@ -58,7 +59,7 @@ class OptimizationResult:
         return {"description": self.description, **self.pattern.to_dict(), "provenance": self.provenance}
 
 
-def optimize(squat_percent: float = 100.0, height_percent: float = 100.0, *, out: str | os.PathLike | None = None,
+def optimize(squat_percent: float | None = None, height_percent: float = 100.0, *, out: str | os.PathLike | None = None,
              progress: bool = True, **options) -> OptimizationResult:
     """The optimal pattern for a jump of `height_percent` from the `squat_percent` squat; `options`
     are the other fields of request.Request. `out`: the pattern file to write (and checkpoint beside);
@@ -69,6 +70,8 @@ def optimize(squat_percent: float = 100.0, height_percent: float = 100.0, *, out
 def optimize_request(request: Request, out: str | os.PathLike | None = None, progress: bool = True
                      ) -> OptimizationResult:
     _check_out(out)
+    if needs_approach_stage(request):
+        request = approach_stage(request, out, progress)
     max_pattern = maximal_pattern(request, out, progress) if needs_maximal_pattern(request) else None
     plan = plan_search(request, max_pattern)
     checkpointer = Checkpointer(checkpoint_path(out) if out is not None else None, plan.key(),
@@ -106,29 +109,52 @@ def _result(plan: SearchPlan, found, out) -> OptimizationResult:
                               str(out) if out is not None else None, plan.description(found))
 
 
-def _read_stage(path: Path, expect: dict) -> Pattern | None:
+def _read_stage(path: Path, expect: dict, motion: str) -> Pattern | None:
     """A maximal-jump stage file written by an earlier run with the same settings, or None."""
     try:
         doc = json.loads(path.read_text())
         prov = doc.get("provenance", {})
         if all(prov.get(k) == v for k, v in expect.items()):
-            return Pattern.from_dict(doc)
+            return PATTERN_TYPES[motion].from_dict(doc)
     except (OSError, ValueError):
         pass
     return None
 
 
 def maximal_pattern(request: Request, out=None, progress: bool = True) -> Pattern:
-    """The maximal jump's pattern from the request's squat: shipped, else an earlier run's stage file
-    (OUT.max_height.json), else optimized now (into that file)."""
-    pattern = starts.shipped_max_pattern(request.squat_percent)
+    """The maximal jump's pattern from the request's squat (a countermovement jump's: to its depth):
+    shipped, else an earlier run's stage file (OUT.max_height.json), else optimized now (into that file)."""
+    cmj = request.motion == "cmj"
+    pattern = None if cmj else starts.shipped_max_pattern(request.squat_percent)
     if pattern is not None:
         return pattern
     stage = Path(str(out) + MAX_STAGE_SUFFIX) if out is not None else None
-    expect = {"objective": "max_height", "squat_percent": request.squat_percent, "optimizer": request.optimizer,
-              "seed": request.seed}
+    where = {"motion": "cmj", "depth_percent": request.depth_percent} if cmj else {"squat_percent": request.squat_percent}
+    expect = {"objective": "max_height", **where, "optimizer": request.optimizer, "seed": request.seed}
     if stage is not None and stage.exists():
-        pattern = _read_stage(stage, expect)
+        pattern = _read_stage(stage, expect, request.motion)
     if pattern is None:
         pattern = optimize_request(request.maximal_stage(), out=stage, progress=progress).pattern
     return pattern
+
+
+def needs_approach_stage(request: Request) -> bool:
+    """A maximal countermovement jump with its depth held tightly and no start given: from the naive
+    start (no countermovement jump is shipped yet) such a search settles on a poor jump (0.296 m of
+    flight at 100 %, docs/cmj.md), so an approach with the depth held loosely comes first."""
+    return request.motion == "cmj" and request.maximal and not request.depth_approach and request.x0 is None
+
+
+def approach_stage(request: Request, out=None, progress: bool = True) -> Request:
+    """The request starting from its approach: a search with the depth held loosely
+    (Request.depth_approach; OUT.depth_approach.json, reused by a rerun) with the request's optimizer,
+    seed and budget, whose pattern the plan then moves to the depth (starts.depth_matched)."""
+    stage = Path(str(out) + APPROACH_SUFFIX) if out is not None else None
+    expect = {"objective": "max_height", "motion": "cmj", "depth_percent": request.depth_percent,
+              "depth_approach": True, "optimizer": request.optimizer, "seed": request.seed}
+    pattern = _read_stage(stage, expect, "cmj") if stage is not None and stage.exists() else None
+    if pattern is None:
+        loose = replace(request, depth_approach=True, anchor=None, anchor_label=None, pull_m=0.0)
+        pattern = optimize_request(loose, out=stage, progress=progress).pattern
+    label = f"the approach ({stage.name})" if stage is not None else "the approach"
+    return replace(request, x0=pattern, x0_label=label)

@@ -1,18 +1,35 @@
-"""Where a search starts: the shipped grid's maximal cells, blends of two of them, or a naive squat jump.
+"""Where a search starts: the shipped grid's maximal cells, blends of two of them, or a naive squat jump;
+a countermovement jump's: a naive one (the squat jump's pattern, switched on as the body falls).
 
     pattern, label = default_max_start(squat, objective)   # the best-scoring candidate from this squat
     shipped_max_pattern(100.0)                             # the grid's cell squat100_height100
+    pattern, label = default_cmj_start(depth, objective)   # the best-scoring naive countermovement jump
+    pattern, label = depth_matched(cmj, objective, "p.json")   # its best-scoring switch-on shift
 """
 from __future__ import annotations
 
 import numpy as np
 
 from jumpsim import shipped
-from jumpsim.pattern import Pattern
+from jumpsim.model import PATTERN_GROUPS
+from jumpsim.pattern import CountermovementPattern, Pattern
+from jumpsim.ranges import SQUAT_RANGE
 from jumpsim.train.spec import cell_name
 
 BLEND_WEIGHTS = (0.25, 0.5, 0.75)  # of the upper bracketing squat's pattern in a start candidate
 NAIVE_LABEL = "naive squat jump"
+NAIVE_CMJ_LABEL = "naive countermovement jump"
+NAIVE_LABELS = (NAIVE_LABEL, NAIVE_CMJ_LABEL)  # starts from which a search takes large first steps
+# The naive countermovement jump: the groups that cross the hip let go first and the knee's and ankle's
+# extensors CMJ_LAGS_S later, so the trunk folds forward as the knees bend (released all at once, the
+# knees fold first and the trunk stays upright: 18 deg of lean at the bottom, the squat's 42; docs/cmj.md);
+# then the squat jump's pattern, switched on one of CMJ_SHIFTS_S after the first release.
+CMJ_LATE_GROUPS = ("VASTI", "GASTR", "SOLEU", "OPFLE")
+CMJ_LAGS_S = (0.05, 0.1, 0.15)
+CMJ_SHIFTS_S = tuple(round(0.2 + 0.0025 * i, 4) for i in range(161))
+# A given countermovement jump (a neighbouring depth's maximal one) moved to another depth: its
+# switch-on shifted by each of these (s), the releases kept
+CMJ_MATCH_SHIFTS_S = tuple(round(-0.15 + 0.005 * i, 3) for i in range(61))
 # A naive hand-made squat jump (extensors switched on together, plantar flexors 50 ms later, rectus
 # femoris late): the start of a maximal-jump optimization where the package ships no maximal pattern,
 # and of the searches that make the shipped ones and the benchmark.
@@ -68,3 +85,41 @@ def default_max_start(squat: float, objective) -> tuple[Pattern, str]:
     scores = objective(np.array([x for x, _ in candidates]))
     x, label = candidates[int(np.argmin(scores))]  # argmin: the first of equal scores
     return Pattern.from_vector(x), label
+
+
+def naive_cmj(base: Pattern, shift_s: float, lag_s: float) -> CountermovementPattern:
+    """A naive countermovement jump: the groups released at 0 s, CMJ_LATE_GROUPS at `lag_s`, then the
+    squat jump's pattern `base` switched on `shift_s` after 0 s (its times clipped to the
+    countermovement jump's range)."""
+    lo, hi = CountermovementPattern.TIME_RANGE_S
+    release = np.array([lag_s if g in CMJ_LATE_GROUPS else 0.0 for g in PATTERN_GROUPS])
+    return CountermovementPattern(release=release, onset=np.clip(base.onset + shift_s, lo, hi),
+                                  offset=np.clip(base.offset + shift_s, lo, hi), magnitude=base.magnitude.copy())
+
+
+def default_cmj_start(depth_percent: float, objective) -> tuple[CountermovementPattern, str]:
+    """The start of a maximal countermovement-jump search: of the naive countermovement jumps
+    (naive_cmj) of the shipped maximal squat jump from the squat nearest the depth, at each of
+    CMJ_LAGS_S and CMJ_SHIFTS_S, the one that scores best under `objective` (which holds the depth to
+    reach; one batch of simulations; on a tie the first). The later the switch-on, the deeper the dip."""
+    squat = min(max(5.0 * round(depth_percent / 5.0), SQUAT_RANGE[0]), SQUAT_RANGE[1])
+    base = shipped_max_pattern(squat) or naive_start()
+    timings = [(lag, shift) for lag in CMJ_LAGS_S for shift in CMJ_SHIFTS_S]
+    candidates = [naive_cmj(base, shift, lag) for lag, shift in timings]
+    scores = objective(np.array([c.vector() for c in candidates]))
+    best = int(np.argmin(scores))
+    lag, shift = timings[best]
+    return candidates[best], (f"{NAIVE_CMJ_LABEL}: the knee and ankle extensors released {lag:g} s after the "
+                              f"others, {shipped_max_pattern_name(squat)} switched on at {shift:g} s")
+
+
+def depth_matched(pattern: CountermovementPattern, objective, label: str) -> tuple[CountermovementPattern, str]:
+    """Of `pattern` switched on later by each of CMJ_MATCH_SHIFTS_S (0 among them), the one that
+    scores best under `objective` (which holds the depth to reach; one batch of simulations; on a tie
+    the first): a countermovement jump from one depth made a start for another, whose dip the
+    switch-on time sets."""
+    candidates = [pattern.switched_on_later(shift) for shift in CMJ_MATCH_SHIFTS_S]
+    scores = objective(np.array([c.vector() for c in candidates]))
+    best = int(np.argmin(scores))
+    shift = CMJ_MATCH_SHIFTS_S[best]
+    return candidates[best], label if shift == 0 else f"{label}, switched on {1000 * shift:+.0f} ms"

@@ -17,7 +17,7 @@ from tqdm import tqdm
 
 from jumpsim.optimize.run import optimize_request
 from jumpsim.optimize.request import Request
-from jumpsim.train.spec import GridSpec, cell_name
+from jumpsim.train.spec import GridSpec
 from jumpsim.train.store import GridStore, read_result
 from jumpsim.train.tasks import Task, best_origin_run, grid_tasks
 
@@ -44,11 +44,11 @@ class _Build:
         self.done = store.finished()
         self.running: dict = {}  # future -> task name
         self.attempts: dict[str, int] = {}
-        self.origin = cell_name(store.spec.origin, 100.0)
+        self.origin = store.spec.cell(store.spec.origin, 100.0)
         self.bar = tqdm(total=len(store.spec.cells()), unit="cell", desc="grid", file=sys.stderr,
                         disable=not progress, dynamic_ncols=True)
         self._choose_origin()
-        self.bar.update(sum(1 for (s, h) in store.spec.cells() if cell_name(s, h) in self.done))
+        self.bar.update(sum(1 for (s, h) in store.spec.cells() if store.spec.cell(s, h) in self.done))
 
     def _choose_origin(self) -> None:
         runs = [t for t in self.tasks.values() if not t.is_cell]
@@ -97,7 +97,7 @@ class _Build:
                 self._submit(self.tasks[name])
 
     def run(self) -> dict[str, dict]:
-        cells = [cell_name(s, h) for s, h in self.store.spec.cells()]
+        cells = [self.store.spec.cell(s, h) for s, h in self.store.spec.cells()]
         try:
             while not all(c in self.done for c in cells):
                 self._submit_ready()

@@ -16,7 +16,6 @@ import numpy as np
 from jumpsim.model import PATTERN_GROUPS
 from jumpsim.pattern import Pattern
 from jumpsim.train.network import OUTPUTS, scale_outputs
-from jumpsim.train.spec import cell_name
 from jumpsim.train.store import GridStore
 
 SILENT = 0.02  # magnitude below which a muscle's timing does not matter
@@ -42,10 +41,10 @@ def neighbour_pairs(store: GridStore):
     squats, heights = store.spec.squats, store.spec.heights
     for h in heights:
         for s0, s1 in zip(squats, squats[1:]):
-            yield cell_name(s0, h), cell_name(s1, h)
+            yield store.spec.cell(s0, h), store.spec.cell(s1, h)
     for s in squats:
         for h0, h1 in zip(heights, heights[1:]):
-            yield cell_name(s, h0), cell_name(s, h1)
+            yield store.spec.cell(s, h0), store.spec.cell(s, h1)
 
 
 def steps(store: GridStore, heights=None):

@@ -5,6 +5,10 @@ fitted by Levenberg-Marquardt (Hagan & Menhaj 1994) to a grid of optimal pattern
     net.pattern(95.0, 80.0)                 # a Pattern, inside the bounds
     net.save("network.json"); Network.load("network.json")   # with its metadata, version-checked
 
+A countermovement jump's network is the same with (depth %, height %) -> its 52 parameters
+(pattern.CountermovementPattern): its motion follows from the width of the patterns it is fitted to
+and is in its weights file.
+
 Inputs are scaled from their ranges (the squat's 80..130 %, the height's 50..100 %) to [-1, 1] and
 outputs from the pattern bounds to [0, 1]; the hidden layer is tanh, the output layer linear, and a
 prediction is clipped to the bounds. The fit minimises the squared errors plus a small weight decay
@@ -26,12 +30,15 @@ from threadpoolctl import threadpool_limits
 
 from jumpsim.files import atomic_write_json
 from jumpsim.model import PATTERN_GROUPS, model_fingerprint
-from jumpsim.ranges import HEIGHT_RANGE, SQUAT_RANGE
-from jumpsim.pattern import FIELDS, Pattern
+from jumpsim.ranges import DEFAULT_MOTION, HEIGHT_RANGE, START_RANGES
+from jumpsim.pattern import PATTERN_TYPES
 
 FORMAT = "jumpsim-network/1"
-INPUTS = ("squat_percent", "height_percent")
-OUTPUTS = tuple(f"{g}.{f}" for f in FIELDS for g in PATTERN_GROUPS)  # Pattern.vector() order
+INPUTS_OF = {"sj": ("squat_percent", "height_percent"), "cmj": ("depth_percent", "height_percent")}
+INPUT_RANGES = {m: (r, HEIGHT_RANGE) for m, r in START_RANGES.items()}
+OUTPUTS_OF = {m: tuple(f"{g}.{f}" for f in kind.FIELDS for g in PATTERN_GROUPS)  # the vector() order
+              for m, kind in PATTERN_TYPES.items()}
+INPUTS, OUTPUTS = INPUTS_OF[DEFAULT_MOTION], OUTPUTS_OF[DEFAULT_MOTION]
 DEFAULT_DECAY = 1e-4
 
 
@@ -39,14 +46,24 @@ class NetworkError(ValueError):
     """A weights file that is not one, or was trained for another model."""
 
 
-def _scale_inputs(X) -> np.ndarray:
-    lo, hi = np.array([SQUAT_RANGE[0], HEIGHT_RANGE[0]]), np.array([SQUAT_RANGE[1], HEIGHT_RANGE[1]])
+def _scale_inputs(X, motion: str = DEFAULT_MOTION) -> np.ndarray:
+    lo, hi = np.array(INPUT_RANGES[motion], float).T
     return 2.0 * (np.atleast_2d(np.asarray(X, float)) - lo) / (hi - lo) - 1.0
 
 
+def motion_of(Y) -> str:
+    """The motion whose pattern vectors are as wide as Y's rows."""
+    width = np.shape(np.atleast_2d(Y))[1]
+    for motion, kind in PATTERN_TYPES.items():
+        if kind.size() == width:
+            return motion
+    raise ValueError(f"pattern vectors of {width} numbers: no motion's (" +
+                     ", ".join(f"{m}: {k.size()}" for m, k in PATTERN_TYPES.items()) + ")")
+
+
 def scale_outputs(Y) -> np.ndarray:
-    """Pattern vectors (n, 39) as fractions of each parameter's range: what the network learns."""
-    lo, hi = Pattern.bounds()
+    """Pattern vectors (n, 39 or 52) as fractions of each parameter's range: what the network learns."""
+    lo, hi = PATTERN_TYPES[motion_of(Y)].bounds()
     return (np.atleast_2d(np.asarray(Y, float)) - lo) / (hi - lo)
 
 
@@ -54,43 +71,52 @@ def scale_outputs(Y) -> np.ndarray:
 class Network:
     w1: np.ndarray   # (hidden, 2)
     b1: np.ndarray   # (hidden,)
-    w2: np.ndarray   # (39, hidden)
-    b2: np.ndarray   # (39,)
+    w2: np.ndarray   # (39, hidden); a countermovement jump's (52, hidden)
+    b2: np.ndarray   # (39,) or (52,)
     meta: dict = field(default_factory=dict)
+    motion: str = DEFAULT_MOTION
+
+    @property
+    def pattern_type(self):
+        return PATTERN_TYPES[self.motion]
 
     @property
     def hidden(self) -> int:
         return len(self.b1)
 
     def outputs(self, X) -> np.ndarray:
-        """Normalised outputs (n, 39), unclipped, for inputs (n, 2) in percent."""
-        h = np.tanh(_scale_inputs(X) @ self.w1.T + self.b1)
+        """Normalised outputs (n, 39 or 52), unclipped, for inputs (n, 2) in percent."""
+        h = np.tanh(_scale_inputs(X, self.motion) @ self.w1.T + self.b1)
         return h @ self.w2.T + self.b2
 
     def vectors(self, X) -> np.ndarray:
-        """Pattern vectors (n, 39) inside the bounds."""
-        lo, hi = Pattern.bounds()
+        """Pattern vectors (n, 39 or 52) inside the bounds."""
+        lo, hi = self.pattern_type.bounds()
         return lo + np.clip(self.outputs(X), 0.0, 1.0) * (hi - lo)
 
-    def pattern(self, squat_percent: float, height_percent: float) -> Pattern:
-        return Pattern.from_vector(self.vectors([[squat_percent, height_percent]])[0])
+    def pattern(self, start_percent: float, height_percent: float):
+        """The pattern at a start (the squat, or a countermovement jump's depth) and height (%)."""
+        return self.pattern_type.from_vector(self.vectors([[start_percent, height_percent]])[0])
 
     # ---- the parameter vector of the fit ----
     def theta(self) -> np.ndarray:
         return np.concatenate([self.w1.ravel(), self.b1, self.w2.ravel(), self.b2])
 
     @classmethod
-    def from_theta(cls, theta: np.ndarray, hidden: int, meta: dict | None = None) -> "Network":
-        n_out = len(OUTPUTS)
+    def from_theta(cls, theta: np.ndarray, hidden: int, meta: dict | None = None,
+                   motion: str = DEFAULT_MOTION) -> "Network":
+        n_out = len(OUTPUTS_OF[motion])
         i = np.cumsum([0, 2 * hidden, hidden, n_out * hidden, n_out])
         return cls(theta[i[0]:i[1]].reshape(hidden, 2), theta[i[1]:i[2]], theta[i[2]:i[3]].reshape(n_out, hidden),
-                   theta[i[3]:i[4]], dict(meta or {}))
+                   theta[i[3]:i[4]], dict(meta or {}), motion)
 
     # ---- the weights file ----
     def to_dict(self) -> dict:
-        return {"format": FORMAT, **self.meta, "model": model_fingerprint(), "inputs": list(INPUTS),
-                "outputs": list(OUTPUTS), "input_ranges": [list(SQUAT_RANGE), list(HEIGHT_RANGE)],
-                "output_bounds": [b.tolist() for b in Pattern.bounds()], "hidden": self.hidden,
+        motion = {} if self.motion == DEFAULT_MOTION else {"motion": self.motion}
+        return {"format": FORMAT, **self.meta, **motion, "model": model_fingerprint(),
+                "inputs": list(INPUTS_OF[self.motion]), "outputs": list(OUTPUTS_OF[self.motion]),
+                "input_ranges": [list(r) for r in INPUT_RANGES[self.motion]],
+                "output_bounds": [b.tolist() for b in self.pattern_type.bounds()], "hidden": self.hidden,
                 "activation": "tanh", "w1": self.w1.tolist(), "b1": self.b1.tolist(), "w2": self.w2.tolist(),
                 "b2": self.b2.tolist()}
 
@@ -109,12 +135,15 @@ class Network:
             raise NetworkError(f"network {str(path)!r} was trained for another model (fingerprint "
                                f"{doc.get('model')}, this one {model_fingerprint()}): retrain it "
                                "(jumpsim train-grid, then jumpsim train-network)")
-        if doc.get("outputs") != list(OUTPUTS) or doc.get("inputs") != list(INPUTS):
-            raise NetworkError(f"network {str(path)!r}: its inputs or outputs are not this version's")
+        motion = doc.get("motion", DEFAULT_MOTION)
+        if motion not in OUTPUTS_OF or doc.get("outputs") != list(OUTPUTS_OF[motion]) or \
+                doc.get("inputs") != list(INPUTS_OF[motion]):
+            raise NetworkError(f"network {str(path)!r}: its motion, inputs or outputs are not this version's")
         arrays = {k: np.asarray(doc[k], float) for k in ("w1", "b1", "w2", "b2")}
         meta = {k: v for k, v in doc.items() if k not in arrays and k not in (
-            "format", "model", "inputs", "outputs", "input_ranges", "output_bounds", "hidden", "activation")}
-        return cls(**arrays, meta=meta)
+            "format", "model", "motion", "inputs", "outputs", "input_ranges", "output_bounds", "hidden",
+            "activation")}
+        return cls(**arrays, meta=meta, motion=motion)
 
 
 class _Projection:
@@ -124,8 +153,8 @@ class _Projection:
     residual is r(theta) = A C - T with C = A^+ T, and its exact derivative is
     dr/dtheta_k = P (dA_k C) - (A^+)^T dA_k^T r, P = I - A A^+ (the projection off A's columns)."""
 
-    def __init__(self, hidden: int, U: np.ndarray, T: np.ndarray, decay: float):
-        self.hidden, self.U, self.decay = hidden, U, decay
+    def __init__(self, hidden: int, U: np.ndarray, T: np.ndarray, decay: float, motion: str):
+        self.hidden, self.U, self.decay, self.motion = hidden, U, decay, motion
         self.n, self.p = len(U), hidden + 1
         self.T = np.vstack([T, np.zeros((self.p, T.shape[1]))])
         self.root = np.sqrt(decay)
@@ -161,7 +190,7 @@ class _Projection:
 
     def network(self, theta) -> Network:
         _, w1, _, _, C, _ = self.solve(theta)
-        return Network(w1, theta[2 * self.hidden:].copy(), C[:-1].T.copy(), C[-1].copy())
+        return Network(w1, theta[2 * self.hidden:].copy(), C[:-1].T.copy(), C[-1].copy(), motion=self.motion)
 
 
 def _initial_theta(hidden: int, rng: np.random.Generator) -> np.ndarray:
@@ -174,9 +203,10 @@ def _initial_theta(hidden: int, rng: np.random.Generator) -> np.ndarray:
 
 def fit_network(X, Y, hidden: int, decay: float = DEFAULT_DECAY, restarts: int = 4, seed: int = 0,
                 max_evaluations: int = 400) -> Network:
-    """The network with `hidden` tanh units that best fits pattern vectors Y (n, 39) at inputs X (n, 2):
-    the best of `restarts` Levenberg-Marquardt fits from random starts."""
-    problem = _Projection(hidden, _scale_inputs(X), scale_outputs(Y), decay)
+    """The network with `hidden` tanh units that best fits pattern vectors Y (n, 39; a countermovement
+    jump's 52) at inputs X (n, 2): the best of `restarts` Levenberg-Marquardt fits from random starts."""
+    motion = motion_of(Y)
+    problem = _Projection(hidden, _scale_inputs(X, motion), scale_outputs(Y), decay, motion)
     rng = np.random.default_rng(seed)
     best = None
     with threadpool_limits(limits=1):  # small matrices: threads cost more than they save

@@ -2,6 +2,11 @@
 
     spec = GridSpec.parse(squats="80:130:5", heights="50:100:5")   # 11 x 11 = 121 cells
     spec.cells(), spec.origin, spec.digest()
+    GridSpec.parse(squats="80:120:5", motion="cmj")  # a countermovement jump's grid: its depths
+
+A grid is of one motion (ranges.MOTIONS). Its first axis is the start: the squat jump's start squat,
+or the countermovement jump's depth (its lowest BCM on the squat's scale); `squats` holds either
+(spec.start_name says which). Everything below holds for both.
 
 The maximal cells (height 100%) are one family, continued outwards from the origin (the squat
 nearest the typical 100%): the origin is the best of `origin_seeds` CMA-ES runs from the naive squat
@@ -15,7 +20,13 @@ between two cells at it turn a little more than either. A lower cell keeps its s
 maximal timing and chooses the two amplitude gains of least effort (space.MotorProgram), continued
 from the next higher height's gains with small steps: least effort is flat along the target height's
 curve in the two gains, and a search from (h/100, h/100) ends anywhere along it.
+
+With maximal_start "naive" every maximal cell is instead searched on its own from the naive start,
+as an origin run is (a countermovement jump: its approach, then its depth held), with
+maximal_budget simulations and restarts, and none waits for another: the countermovement jump's
+continued family fell 2-9 cm under what a search of its own finds (docs/cmj.md).
 """
+
 from __future__ import annotations
 
 import hashlib
@@ -25,8 +36,12 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from jumpsim.checks import integer_in, number_in
-from jumpsim.ranges import HEIGHT_RANGE, SQUAT_RANGE, TYPICAL_SQUAT
-from jumpsim.pattern import Pattern
+from jumpsim.checks import one_of
+from jumpsim.ranges import DEFAULT_MOTION, HEIGHT_RANGE, MOTIONS, SQUAT_RANGE, START_RANGES, TYPICAL_SQUAT
+from jumpsim.pattern import PATTERN_TYPES
+
+START_NAMES = {"sj": "squat", "cmj": "depth"}             # what its cells' names call it
+MAXIMAL_STARTS = ("neighbour", "naive")
 
 
 def parse_range(name: str, text: str, lo: float, hi: float) -> tuple[float, ...]:
@@ -48,7 +63,7 @@ def parse_range(name: str, text: str, lo: float, hi: float) -> tuple[float, ...]
 
 @dataclass(frozen=True)
 class GridSpec:
-    squats: tuple[float, ...] = tuple(float(s) for s in range(80, 131, 5))
+    squats: tuple[float, ...] | None = None  # default: every 5 % of the motion's range (START_RANGES)
     heights: tuple[float, ...] = tuple(float(h) for h in range(50, 101, 5))
     origin_seeds: tuple[int, ...] = (0, 1, 2)
     origin_budget: int = 8000     # simulations of each origin run
@@ -59,8 +74,17 @@ class GridSpec:
     rotation_margin_deg: float = 1.0  # the maximal cells' flight rotation this far inside its form limit
     seed: int = 0                 # of every cell but the origin's runs
     checkpoint_every: int = 200   # simulations between a task's checkpoints
+    motion: str = DEFAULT_MOTION  # of every cell (the first axis: squats, or a countermovement jump's depths)
+    maximal_start: str = "neighbour"  # of a maximal cell but the origin: its inner neighbour, or "naive"
 
     def __post_init__(self):
+        one_of("motion", self.motion, MOTIONS)
+        one_of("maximal_start", self.maximal_start, MAXIMAL_STARTS)
+        lo, hi = START_RANGES[self.motion]
+        if self.squats is None:
+            object.__setattr__(self, "squats", tuple(float(s) for s in np.arange(lo, hi + 1.0, 5.0)))
+        for start in self.squats:
+            number_in(f"{self.start_name}s", start, lo, hi, " %")
         if 100.0 not in self.heights:
             raise ValueError(f"heights = {list(self.heights)}: must include 100 (the maximal cells the lower "
                              "ones scale)")
@@ -71,12 +95,27 @@ class GridSpec:
         if not self.origin_seeds and self.origin_start is None:
             raise ValueError("origin_seeds: at least one seed, or an origin_start")
         if self.origin_start is not None:
-            Pattern.from_vector(self.origin_start)  # a PatternError names what is wrong
+            PATTERN_TYPES[self.motion].from_vector(self.origin_start)  # a PatternError names what is wrong
+
+    @property
+    def start_name(self) -> str:
+        return START_NAMES[self.motion]
+
+    def start_fields(self, start: float) -> dict:
+        """A Request's fields for a cell at this start (request.Request)."""
+        return {"motion": "cmj", "depth_percent": start} if self.motion == "cmj" else {"squat_percent": start}
+
+    def cell(self, start: float, height: float) -> str:
+        """The name of the cell at (start, height)."""
+        return cell_name(start, height, self.motion)
 
     @classmethod
     def parse(cls, squats: str | None = None, heights: str | None = None, **options) -> "GridSpec":
+        """From range texts (parse_range); squats are a countermovement jump grid's depths."""
         if squats is not None:
-            options["squats"] = parse_range("squats", squats, *SQUAT_RANGE)
+            motion = options.get("motion", DEFAULT_MOTION)
+            options["squats"] = parse_range(f"{START_NAMES.get(motion, 'squat')}s", squats,
+                                            *START_RANGES.get(motion, SQUAT_RANGE))
         if heights is not None:
             options["heights"] = parse_range("heights", heights, *HEIGHT_RANGE)
         return cls(**options)
@@ -95,7 +134,13 @@ class GridSpec:
         return None if i == o else self.squats[i + 1 if i < o else i - 1]
 
     def to_dict(self) -> dict:
-        return {k: list(v) if isinstance(v, tuple) else v for k, v in asdict(self).items()}
+        """Its fields, but the motion and maximal_start at their defaults (a grid's digest is the one
+        it had before they were added)."""
+        doc = {k: list(v) if isinstance(v, tuple) else v for k, v in asdict(self).items()}
+        for name, default in (("motion", DEFAULT_MOTION), ("maximal_start", MAXIMAL_STARTS[0])):
+            if doc[name] == default:
+                del doc[name]
+        return doc
 
     @classmethod
     def from_dict(cls, doc: dict) -> "GridSpec":
@@ -105,5 +150,6 @@ class GridSpec:
         return hashlib.sha256(json.dumps(self.to_dict(), sort_keys=True).encode()).hexdigest()[:12]
 
 
-def cell_name(squat: float, height: float) -> str:
-    return f"squat{squat:g}_height{height:g}"
+def cell_name(start: float, height: float, motion: str = DEFAULT_MOTION) -> str:
+    """A cell's name: squat95_height80, or a countermovement jump's depth95_height80."""
+    return f"{START_NAMES[motion]}{start:g}_height{height:g}"

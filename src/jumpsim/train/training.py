@@ -16,7 +16,6 @@ from jumpsim.checks import integer_in
 from jumpsim.files import atomic_write_json
 from jumpsim.pattern import Pattern
 from jumpsim.train.network import Network, cross_validate, fit_network, rmse
-from jumpsim.train.spec import cell_name
 from jumpsim.train.store import GridStore, GridStoreError
 
 HIDDEN_SIZES = (2, 4, 6, 8, 10, 12, 16, 20, 24)
@@ -26,13 +25,13 @@ PARSIMONY = 1.05  # the smallest hidden layer whose held-out error is within 5% 
 def grid_samples(store: GridStore, exclude=()) -> tuple[np.ndarray, np.ndarray]:
     """Inputs (squat %, height %) and pattern vectors of the store's cells, but those in `exclude`."""
     cells = store.cells()
-    missing = [cell_name(s, h) for s, h in store.spec.cells() if cell_name(s, h) not in cells]
+    missing = [store.spec.cell(s, h) for s, h in store.spec.cells() if store.spec.cell(s, h) not in cells]
     if missing:
         raise GridStoreError(f"store {str(store.path)!r} is not finished: {len(missing)} cells missing "
                              f"(e.g. {missing[0]}); run jumpsim train-grid on it first")
     keep = [(s, h) for s, h in store.spec.cells() if (s, h) not in set(exclude)]
     X = np.array(keep, float)
-    Y = np.array([Pattern.from_dict(cells[cell_name(s, h)]).vector() for s, h in keep])
+    Y = np.array([Pattern.from_dict(cells[store.spec.cell(s, h)]).vector() for s, h in keep])
     return X, Y
 
 

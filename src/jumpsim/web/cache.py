@@ -2,6 +2,7 @@
 
     cache = JumpCache(root, size=64)
     jump_id = cache_key(95.0, 80.0, versions)     # the same inputs and versions: the same id, always
+    cache_key(None, 80.0, versions, motion="cmj", depth_percent=95.0)   # a countermovement jump's
     cache.get(jump_id)                             # an Entry (its folder, summary) or None
     with cache.filling(jump_id) as folder: ...     # a job writes there; the entry appears whole, or not
 
@@ -23,10 +24,18 @@ from pathlib import Path
 ID_LENGTH = 16   # hex digits of the id: a sha256 prefix
 
 
-def cache_key(squat_percent: float, height_percent: float, versions: dict, landing: bool = False) -> str:
-    """The id of a jump: a digest of its inputs (exact floats, and whether it lands) and of the versions
-    its bytes depend on (the model's fingerprints, the network's digest, the package version)."""
-    text = json.dumps({"squat_percent": float(squat_percent), "height_percent": float(height_percent),
+def _number(value) -> float | None:
+    return None if value is None else float(value)
+
+
+def cache_key(squat_percent: float | None, height_percent: float, versions: dict, landing: bool = False, *,
+              motion: str = "sj", depth_percent: float | None = None) -> str:
+    """The id of a jump: a digest of its inputs (the motion, its start as exact floats: a squat jump's
+    squat, a countermovement jump's depth; the height, whether it lands) and of the versions its
+    bytes depend on (the model's fingerprints, the networks' digests, the package version). A
+    countermovement jump and a squat jump never share an id: the motion is in the digest."""
+    text = json.dumps({"motion": motion, "squat_percent": _number(squat_percent),
+                       "depth_percent": _number(depth_percent), "height_percent": float(height_percent),
                        "landing": bool(landing), **versions}, sort_keys=True)
     return hashlib.sha256(text.encode()).hexdigest()[:ID_LENGTH]
 
@@ -40,7 +49,7 @@ def is_id(text: str) -> bool:
 class Entry:
     jump_id: str
     folder: Path
-    inputs: dict       # squat_percent, height_percent, landing
+    inputs: dict       # motion, squat_percent, depth_percent (one of the two is None), height_percent, landing
     summary: dict
 
     def file(self, name: str) -> Path | None:

@@ -1,7 +1,7 @@
 """The processes that make jumps, and the waiting for them.
 
-    workers = Workers(network_path, processes=2, max_queued=32)
-    summary = await workers.run(squat, make.jump_files, squat, height, landing, folder)
+    workers = Workers(network_path, processes=2, max_queued=32, cmj_network_path=None)
+    summary = await workers.run(squat, make.jump_files, start, height, landing, folder)   # squat: the affinity key
     result = await once(inflight, key, lambda: workers.run(...), timeout_s=120)
     workers.close()
 
@@ -10,7 +10,8 @@ exports in numpy), much of it holding the GIL. In worker processes it leaves the
 and its GIL free, so /api/health answers at once while jumps are made, and a render (OpenGL) never
 shares a process with the server. Each process loads the network once and keeps the start squats
 it has solved (seconds each), so a job goes to a process that knows its squat unless that one has
-more than AFFINITY_SLACK jobs more waiting than the least busy one.
+more than AFFINITY_SLACK jobs more waiting than the least busy one. A countermovement jump's start is
+the standing posture, shipped solved: its affinity key is STANDING, which every process solves fast.
 """
 from __future__ import annotations
 
@@ -23,6 +24,7 @@ from dataclasses import dataclass, field
 from jumpsim.web import make
 
 AFFINITY_SLACK = 4   # jobs of ~0.5 s each: waiting behind a few is cheaper than a new start squat
+STANDING = "standing"   # the affinity key of the countermovement jump's start
 
 
 class Busy(RuntimeError):
@@ -41,22 +43,24 @@ class JobTimeout(RuntimeError):
 class _Worker:
     pool: ProcessPoolExecutor
     pending: int = 0
-    squats: set = field(default_factory=set)   # start squats this process has solved or is solving
+    squats: set = field(default_factory=set)   # start squats (or STANDING) this process has solved or is solving
 
 
 class Workers:
     """A few single-process pools, each job sent to one of them by its start squat."""
 
-    def __init__(self, network_path: str, processes: int = 2, max_queued: int = 32):
+    def __init__(self, network_path: str, processes: int = 2, max_queued: int = 32,
+                 cmj_network_path: str | None = None):
         if processes < 1 or max_queued < 1:
             raise ValueError(f"processes = {processes}, max_queued = {max_queued}: both must be >= 1")
         self.network_path, self.max_queued = str(network_path), max_queued
+        self.cmj_network_path = None if cmj_network_path is None else str(cmj_network_path)
         self._context = multiprocessing.get_context("spawn")   # never fork a process with threads
         self._workers = [self._start() for _ in range(processes)]
 
     def _start(self) -> _Worker:
         return _Worker(ProcessPoolExecutor(1, mp_context=self._context, initializer=make.init,
-                                           initargs=(self.network_path,)))
+                                           initargs=(self.network_path, self.cmj_network_path)))
 
     @property
     def count(self) -> int:
@@ -71,7 +75,7 @@ class Workers:
         for w in self._workers:
             w.pool.submit(make.ready)
 
-    def _choose(self, squat: float) -> _Worker:
+    def _choose(self, squat) -> _Worker:
         least = min(self._workers, key=lambda w: w.pending)
         knowing = [w for w in self._workers if squat in w.squats]
         if knowing:
@@ -80,12 +84,13 @@ class Workers:
                 return best
         return least
 
-    async def run(self, squat: float, fn, *args):
-        """fn(*args) in the process chosen for this start squat."""
+    async def run(self, squat, fn, *args):
+        """fn(*args) in the process chosen for this start squat (a number, or STANDING)."""
         if self.pending >= self.max_queued:
             raise Busy(f"{self.pending} jobs are waiting (at most {self.max_queued}): try again shortly")
-        worker = self._choose(float(squat))
-        worker.squats.add(float(squat))
+        key = squat if squat == STANDING else float(squat)
+        worker = self._choose(key)
+        worker.squats.add(key)
         worker.pending += 1
         try:
             return await asyncio.wrap_future(worker.pool.submit(fn, *args))

@@ -1,10 +1,11 @@
 """What a worker process makes (jumpsim.web.jobs runs these in its processes): a jump's files, its
 video, a start posture.
 
-    init(network_path)                       # once per process: the model, the plugin, the network
-    jump_files(95.0, 80.0, False, folder)    # -> the summary; writes FILES' files into folder (True: landing)
-    jump_video(95.0, 80.0, False, folder)    # writes jump.mp4 (seconds: the frames are rendered)
-    start_posture(95.0)                      # -> the posture's figures and its glTF joint transforms
+    init(network_path, cmj_network_path)     # once per process: the model, the plugin, the networks
+    start = {"motion": "sj", "squat_percent": 95.0, "depth_percent": None}   # or motion "cmj", depth_percent D
+    jump_files(start, 80.0, False, folder)   # -> the summary; writes FILES' files into folder (True: landing)
+    jump_video(start, 80.0, False, folder)   # writes jump.mp4 (seconds: the frames are rendered)
+    start_posture(start)                     # -> the posture's figures and its glTF joint transforms
 
 The generator is deterministic, so a video made later, or by another process, shows the same jump
 as the files made first.
@@ -21,7 +22,8 @@ from jumpsim.export import write_outputs
 from jumpsim.files import atomic_write, atomic_write_json
 from jumpsim.generate import generate, load_network
 from jumpsim.model import build
-from jumpsim.pose import start_state
+from jumpsim.optimize.plan import lowest_bcm_m
+from jumpsim.pose import standing_start, start_state
 from jumpsim.web.series import jump_series, posture
 
 # format -> (file in the jump's folder, media type); mot and csv are several files, zipped
@@ -33,23 +35,35 @@ _ZIPPED = ("mot", "csv")   # all the files each of these formats writes, in one 
 _ZIP_TIME = (1980, 1, 1, 0, 0, 0)   # a fixed date in the zip entries: the same jump, the same bytes
 
 WORKER_NICENESS = 10   # below the server's process: answering requests goes first on a busy machine
-_network = None
+_networks: dict = {}   # by motion; "cmj" only if the server has a countermovement-jump network
 
 
-def init(network_path: str) -> None:
-    global _network
+def init(network_path: str, cmj_network_path: str | None = None) -> None:
     os.nice(WORKER_NICENESS)
-    _network = load_network(network_path)
+    _networks["sj"] = load_network(network_path)
+    if cmj_network_path is not None:
+        _networks["cmj"] = load_network(cmj_network_path, motion="cmj")
     build()
 
 
 def ready() -> bool:
-    return _network is not None
+    return "sj" in _networks
+
+
+def _key(start: dict) -> tuple:
+    return start["motion"], start.get("squat_percent"), start.get("depth_percent")
 
 
 @functools.lru_cache(maxsize=4)
-def _jump(squat_percent: float, height_percent: float, landing: bool):
-    return generate(squat_percent, height_percent, network=_network, landing=landing)
+def _generated(motion: str, squat: float | None, depth: float | None, height_percent: float, landing: bool):
+    return generate(squat, height_percent, network=_networks[motion], landing=landing, motion=motion,
+                    depth_percent=depth)
+
+
+def _jump(start: dict, height_percent: float, landing: bool):
+    """The jump of a start (motion, squat_percent, depth_percent: jumpsim.ranges.motion_start's, with
+    the motion), its height and whether it lands."""
+    return _generated(*_key(start), height_percent, landing)
 
 
 def _zip(path: Path, folder: Path) -> None:
@@ -63,10 +77,11 @@ def _zip(path: Path, folder: Path) -> None:
     atomic_write(path, write)
 
 
-def jump_files(squat_percent: float, height_percent: float, landing: bool, folder: str) -> dict:
-    """Generates the jump (with `landing`, the whole jump) and writes its GLB, BVH, zipped OpenSim and
-    CSV files, summary and the page's series into folder; returns the summary."""
-    jump = _jump(squat_percent, height_percent, landing)
+def jump_files(start: dict, height_percent: float, landing: bool, folder: str) -> dict:
+    """Generates the jump from the start (a squat jump's squat, a countermovement jump's depth; with
+    `landing`, the whole jump) and writes its GLB, BVH, zipped OpenSim and CSV files, summary and the
+    page's series into folder; returns the summary."""
+    jump = _jump(start, height_percent, landing)
     summary, model, out = jump.summary(), build(landing=landing), Path(folder)
     for fmt in _ZIPPED:
         with tempfile.TemporaryDirectory(dir=out) as loose:
@@ -77,16 +92,25 @@ def jump_files(squat_percent: float, height_percent: float, landing: bool, folde
     return summary
 
 
-def jump_video(squat_percent: float, height_percent: float, landing: bool, folder: str) -> None:
-    jump = _jump(squat_percent, height_percent, landing)
+def jump_video(start: dict, height_percent: float, landing: bool, folder: str) -> None:
+    jump = _jump(start, height_percent, landing)
     with tempfile.TemporaryDirectory(dir=folder) as loose:
         paths = write_outputs(jump.trajectory, loose, {"mp4"}, progress=False, model=build(landing=landing))
         Path(paths["mp4"]).rename(Path(folder) / FILES["mp4"][0])
 
 
-def start_posture(squat_percent: float) -> dict:
-    """The start squat's BCM height and knee flexion, and its glTF pose."""
+def start_posture(start: dict) -> dict:
+    """The start's BCM height and knee flexion, and its glTF pose: a squat jump's start squat, or a
+    countermovement jump's standing start (the same for every depth; the dip's target, its lowest
+    BCM height, given with it)."""
     model = build()
-    state = start_state(squat_percent, model)
-    return {"squat_percent": squat_percent, "bcm_height_m": float(state.bcm[2]),
-            "knee_flexion_deg": state.knee_flexion_deg, **posture(state, model)}
+    if start["motion"] == "cmj":
+        depth = start["depth_percent"]
+        state = standing_start(model)
+        about = {"motion": "cmj", "start": "standing", "squat_percent": None, "depth_percent": depth,
+                 "lowest_bcm_height_m": lowest_bcm_m(depth, model)}
+    else:
+        state = start_state(start["squat_percent"], model)
+        about = {"motion": "sj", "start": "squat", "squat_percent": start["squat_percent"], "depth_percent": None}
+    return {**about, "bcm_height_m": float(state.bcm[2]), "knee_flexion_deg": state.knee_flexion_deg,
+            **posture(state, model)}

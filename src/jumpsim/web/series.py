@@ -2,7 +2,8 @@
 and a start posture.
 
     jump_series(traj, model, summary)   # plots at the simulation step; BCM path and muscle
-                                        # activations at the glTF's frame rate; the muscle lines
+                                        # activations at the glTF's frame rate; the muscle lines;
+                                        # a countermovement jump's time of its lowest BCM
     posture(state, model)               # a start squat as the glTF joints' local transforms
 
 The muscle lines are gait2392's origin-to-insertion lines of the video (export.render), each end
@@ -47,10 +48,19 @@ def muscle_anchors(model: mujoco.MjModel) -> list[dict]:
     return lines
 
 
+def lowest_bcm_s(traj: Trajectory, takeoff_s: float | None) -> float:
+    """The time (s from the start) of the lowest BCM before take-off (the whole jump without one)."""
+    t = traj.time - traj.time[0]
+    ground = t <= takeoff_s if takeoff_s is not None else np.ones(len(t), bool)
+    return float(t[int(np.argmin(np.where(ground, traj.bcm_pos[:, 2], np.inf)))])
+
+
 def jump_series(traj: Trajectory, model: mujoco.MjModel, summary: dict, fps: float = DEFAULT_FPS) -> dict:
     """The plots' series (time from the start, s), and per animation frame the BCM (glTF axes, m)
-    and each muscle's activation (0..1)."""
+    and each muscle's activation (0..1); the motion, and a countermovement jump's time of its
+    lowest BCM (the page marks it; None for a squat jump)."""
     t0 = traj.time[0]
+    motion = summary.get("motion", "sj")
     frames = sample_times(float(traj.time[-1] - t0), fps)
     activation = interpolate(traj, frames + t0, traj.activation)
     angles = {f"{j}_deg": np.degrees(traj.qpos[:, model.jnt_qposadr[model.joint(j).id]]) for j in PLOTTED_JOINTS}
@@ -58,6 +68,8 @@ def jump_series(traj: Trajectory, model: mujoco.MjModel, summary: dict, fps: flo
         "fps": fps,
         "duration_s": float(traj.time[-1] - t0),
         "takeoff_s": summary.get("takeoff_time_s"),
+        "motion": motion,
+        "lowest_bcm_s": lowest_bcm_s(traj, summary.get("takeoff_time_s")) if motion == "cmj" else None,
         "plots": {"time_s": _rounded(traj.time - t0, 6),
                   "vertical_grf_bw": _rounded(traj.grf[:, :, 2].sum(axis=1) / traj.body_weight_n, 4),
                   "bcm_height_m": _rounded(traj.bcm_pos[:, 2]),
