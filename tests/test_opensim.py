@@ -25,7 +25,8 @@ from jumpsim.export.osim_model import CURVES_FILE
 from jumpsim.model import LEG_DOFS, SIDES, body_weight_n, model_data, muscle_names
 from jumpsim.metrics import Analysis
 from jumpsim.muscles import geometry
-from jumpsim.shipped import example_pattern
+from jumpsim.pattern import PatternFile
+from jumpsim.shipped import example_pattern, shipped_cell
 from jumpsim.simulate import simulate
 
 # CI installs the extra: there a missing package is a failure, elsewhere a skip
@@ -296,3 +297,29 @@ def test_opensims_forward_tool_replays_the_maximal_jump(jump, forward):
         assert r["pushoff_rms_deg"][f"knee_angle_{side}"] <= 4.5
         assert r["pushoff_rms_deg"][f"ankle_angle_{side}"] <= 4.5
     assert r["wall_s"] < 60.0
+
+
+@pytest.fixture(scope="module")
+def cmj_jump(tmp_path_factory):
+    """The CMJ grid's maximal jump from a 100 % dip, exported from its standing start."""
+    traj = simulate(PatternFile.from_dict(shipped_cell(100, 100, "cmj")).pattern)
+    out = tmp_path_factory.mktemp("cmj")
+    write_outputs(traj, out, {"mot", "npz"}, progress=False)
+    return traj, out
+
+
+def test_a_countermovement_jumps_files_replay_it_with_jumpsims_muscle_forces(cmj_jump, load_script):
+    """The CMJ's files (the standing start, contact, joint forces) carry its motion: with jumpsim's
+    tendon forces as the controls of path actuators on the muscles' paths (the muscles' curves left
+    out), ForwardTool replays the dip and the push-off from standing: apex within 1 cm, take-off
+    within 3 ms, hip, knee and ankle within 1.5 deg RMS. (Through Millard's muscles it does not:
+    docs/opensim.md, "The countermovement jump".)"""
+    traj, out = cmj_jump
+    r = load_script("tools/opensim_forward.py").compare(out, "tendon-forces")
+    assert r["apex_m"]["jumpsim"] == pytest.approx(traj.bcm_pos[:, 2].max(), abs=1e-6)
+    assert r["takeoff_s"]["jumpsim"] > 0.6  # the dip is in it
+    assert abs(r["apex_m"]["difference"]) <= 0.01
+    assert abs(r["takeoff_s"]["difference"]) <= 0.003
+    for side in SIDES:
+        for dof in ("hip_flexion", "knee_angle", "ankle_angle"):
+            assert r["pushoff_rms_deg"][f"{dof}_{side}"] <= 1.5, (dof, r["pushoff_rms_deg"])
