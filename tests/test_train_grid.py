@@ -8,6 +8,7 @@ import subprocess
 import sys
 import threading
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -18,6 +19,7 @@ from jumpsim.shipped import shipped_grid
 from jumpsim.train import GridSpec, GridStore, GridStoreError, build_grid, cell_name
 from jumpsim.train.executors import LocalExecutor, make_executor
 from jumpsim.train.spec import parse_range
+from jumpsim.train.build import run_task
 from jumpsim.train.tasks import grid_tasks
 
 distributed = pytest.importorskip("distributed")
@@ -217,3 +219,27 @@ def test_with_a_naive_maximal_start_every_maximal_cell_is_a_search_of_its_own(tm
     assert outer["start"] == "naive squat jump" and "pull" not in outer
     with pytest.raises(ValueError, match="maximal_start = 'inner'"):
         GridSpec(maximal_start="inner")
+
+
+def test_a_lower_cell_that_misses_its_height_is_searched_again_from_its_programs_own_start(reference, tmp_path):
+    """A lower cell continued from the next higher height's gains can end where the jump never takes
+    off (the CMJ grid's 110/50 cell did: 7 mm of flight for 177); its task then searches again from
+    the maximal program's own start (its work file beside the first's), and the better result is
+    kept with the first one's score. Cells on their height, and cells with nothing to continue from,
+    are not searched again."""
+    spec = replace(TINY, heights=(80.0, 90.0, 100.0))
+    done = GridStore.open(reference).cells()
+    tasks = grid_tasks(spec)
+    assert tasks[cell_name(105, 100)].retry_request(done) is None
+    assert tasks[cell_name(100, 90)].retry_request(done) is None  # continued from the maximal cell itself
+    task = tasks[cell_name(100, 80)]
+    first, retry = task.request(done), task.retry_request(done)
+    assert first.start_gains is not None and retry.start_gains is None and retry.budget == first.budget
+    hopeless = replace(first, start_gains=(0.05, 0.05), budget=8)  # far too weak to reach 80 %
+    doc = run_task(hopeless, str(tmp_path / "weak.json"), retry)
+    prov = doc["provenance"]
+    assert prov["first_search_score"] > prov["score"] and "from gains" not in prov["start"]
+    assert (tmp_path / "weak.retry.json").exists()
+    on_height = run_task(replace(first, budget=300), str(tmp_path / "cell.json"), retry)["provenance"]
+    assert abs(on_height["flight_height_m"] - on_height["target_flight_height_m"]) <= 1e-3
+    assert "first_search_score" not in on_height and not (tmp_path / "cell.retry.json").exists()

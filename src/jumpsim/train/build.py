@@ -15,6 +15,7 @@ from pathlib import Path
 
 from tqdm import tqdm
 
+from jumpsim.optimize.objectives import TOLERANCE_M
 from jumpsim.optimize.run import optimize_request
 from jumpsim.optimize.request import Request
 from jumpsim.train.spec import GridSpec
@@ -24,10 +25,32 @@ from jumpsim.train.tasks import Task, best_origin_run, grid_tasks
 MAX_ATTEMPTS = 3  # of a task whose worker died
 
 
-def run_task(request: Request, work: str | None) -> dict:
+def run_task(request: Request, work: str | None, retry: Request | None = None) -> dict:
     """On a worker: the task's result document (pattern file, its provenance with the score). With a
     work file on a file system this worker shares, the optimization is checkpointed beside it and a
-    finished one is not run again."""
+    finished one is not run again. A result that misses its target height by more than the
+    objectives' tolerance is searched again by `retry` (if given; its work file beside), and the
+    better of the two kept, its provenance recording the first one's score."""
+    doc = _optimized(request, work)
+    if retry is None or not _misses_target(doc["provenance"]):
+        return doc
+    again = _optimized(retry, None if work is None else str(retry_path(Path(work))))
+    if again["provenance"]["score"] >= doc["provenance"]["score"]:
+        return doc
+    again["provenance"]["first_search_score"] = doc["provenance"]["score"]
+    return again
+
+
+def _misses_target(provenance: dict) -> bool:
+    target = provenance.get("target_flight_height_m")
+    return target is not None and abs(provenance["flight_height_m"] - target) > TOLERANCE_M
+
+
+def retry_path(work: Path) -> Path:
+    return work.with_name(work.stem + ".retry.json")
+
+
+def _optimized(request: Request, work: str | None) -> dict:
     out = Path(work) if work is not None and Path(work).parent.is_dir() else None
     if out is not None and out.exists():
         return read_result(out)
@@ -57,7 +80,8 @@ class _Build:
 
     def _finish(self, name: str, doc: dict, is_cell: bool) -> None:
         self.store.write(name, doc, is_cell)
-        self.store.work_path(name).unlink(missing_ok=True)  # the result is in the store now
+        for work in (self.store.work_path(name), retry_path(self.store.work_path(name))):
+            work.unlink(missing_ok=True)  # the result is in the store now
         self.done[name] = doc
         if is_cell and hasattr(self, "bar"):
             self.bar.update(1)
@@ -73,7 +97,8 @@ class _Build:
 
     def _submit(self, task: Task) -> None:
         self.attempts[task.name] = self.attempts.get(task.name, 0) + 1
-        future = self.executor.submit(run_task, task.request(self.done), str(self.store.work_path(task.name)))
+        future = self.executor.submit(run_task, task.request(self.done), str(self.store.work_path(task.name)),
+                                      task.retry_request(self.done))
         self.running[future] = task.name
 
     def _collect(self) -> None:

@@ -10,7 +10,7 @@ maximal one moved to its depth first (starts.depth_matched).
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from jumpsim.optimize.request import Request
 from jumpsim.optimize.starts import NAIVE_LABEL, naive_start
@@ -71,6 +71,15 @@ class Task:
         return Request(height_percent=self.height, budget=spec.lower_budget, x0=pattern, x0_label=source,
                        max_height_m=done[source]["provenance"]["flight_height_m"], start_gains=start,
                        refine=start is not None, **common)
+
+    def retry_request(self, done: dict[str, dict]) -> Request | None:
+        """What to search if this task's result misses its height: a lower cell continued from the
+        next higher height's gains is searched again from its maximal program's own start (continuing
+        can lead into a dip that is never braked, a jump that never takes off); None for the others."""
+        first = self.request(done)
+        if first.start_gains is None:
+            return None
+        return replace(first, start_gains=None, refine=False)
 
 
 def grid_tasks(spec: GridSpec) -> dict[str, Task]:
