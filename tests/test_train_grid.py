@@ -20,7 +20,7 @@ from jumpsim.train import GridSpec, GridStore, GridStoreError, build_grid, cell_
 from jumpsim.train.executors import LocalExecutor, make_executor
 from jumpsim.train.spec import parse_range
 from jumpsim.train.build import run_task
-from jumpsim.train.tasks import grid_tasks
+from jumpsim.train.tasks import grid_tasks, retry_of
 
 distributed = pytest.importorskip("distributed")
 
@@ -230,10 +230,10 @@ def test_a_lower_cell_that_misses_its_height_is_searched_again_from_its_programs
     spec = replace(TINY, heights=(80.0, 90.0, 100.0))
     done = GridStore.open(reference).cells()
     tasks = grid_tasks(spec)
-    assert tasks[cell_name(105, 100)].retry_request(done) is None
-    assert tasks[cell_name(100, 90)].retry_request(done) is None  # continued from the maximal cell itself
-    task = tasks[cell_name(100, 80)]
-    first, retry = task.request(done), task.retry_request(done)
+    assert retry_of(tasks[cell_name(105, 100)].request(done)) is None
+    assert retry_of(tasks[cell_name(100, 90)].request(done)) is None  # continued from the maximal cell itself
+    first = tasks[cell_name(100, 80)].request(done)
+    retry = retry_of(first)
     assert first.start_gains is not None and retry.start_gains is None and retry.budget == first.budget
     hopeless = replace(first, start_gains=(0.05, 0.05), budget=8)  # far too weak to reach 80 %
     doc = run_task(hopeless, str(tmp_path / "weak.json"), retry)

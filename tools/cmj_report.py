@@ -47,8 +47,7 @@ def figures(traj, model) -> dict:
     peak GRF; the joints' extension onsets and the main groups' force onsets before take-off."""
     m = metrics(traj, model=model)
     jump = Analysis(traj, model)
-    z = traj.bcm_pos[:jump.ground_end, 2]
-    lowest_t = float(traj.time[int(np.argmin(z))])
+    lowest_t = float(traj.time[jump.lowest_bcm_index])
     to = m.takeoff_time_s
     before = lambda t: None if t is None else round(1000.0 * (to - t), 1)  # noqa: E731
     return {"flight_height_m": m.flight_height_m, "lowest_bcm_height_m": m.lowest_bcm_height_m,

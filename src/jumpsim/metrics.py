@@ -163,18 +163,22 @@ class Analysis:
             return None
         return self.takeoff.time_s - float(self.traj.time[self.pushoff_onset_index])
 
+    @cached_property
+    def lowest_bcm_index(self) -> int:
+        """The sample of the lowest BCM on the ground."""
+        return int(np.argmin(self.traj.bcm_pos[:self.ground_end, 2]))
+
     @property
     def lowest_bcm_m(self) -> float:
         """The lowest BCM height (m) on the ground: a countermovement jump's depth."""
-        return float(self.traj.bcm_pos[:self.ground_end, 2].min())
+        return float(self.traj.bcm_pos[self.lowest_bcm_index, 2])
 
     @cached_property
     def heel_lift_m(self) -> float:
         """How far (m) the heels' contact points rise above their start height from the start to the
         lowest BCM (every HEEL_EVERY_S, and at the lowest): a countermovement jump's heels stay down
         in its dip, where a lift lets them slam down (docs/cmj.md)."""
-        traj, model = self.traj, self.model
-        lowest = int(np.argmin(traj.bcm_pos[:self.ground_end, 2]))
+        traj, model, lowest = self.traj, self.model, self.lowest_bcm_index
         every = max(1, int(round(HEEL_EVERY_S / traj.timestep)))
         heels = [model.site(f"contact_{s}_heel_{m}").id for s in "lr" for m in ("medial", "lateral")]
         data = scratch_data(model)
@@ -188,8 +192,7 @@ class Analysis:
     @property
     def unloading_grf_bw(self) -> float:
         """The least vertical GRF (body weights) from the start to the lowest BCM on the ground."""
-        lowest = int(np.argmin(self.traj.bcm_pos[:self.ground_end, 2]))
-        return float(self.vertical_grf[:lowest + 1].min() / self.traj.body_weight_n)
+        return float(self.vertical_grf[:self.lowest_bcm_index + 1].min() / self.traj.body_weight_n)
 
     @property
     def countermovement_m(self) -> float:

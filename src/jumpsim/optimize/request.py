@@ -125,17 +125,11 @@ class Request:
         for name, value in checked.items():
             object.__setattr__(self, name, value)
 
-
-    @property
-    def start_percent(self) -> float:
-        """The squat jump's start squat or the countermovement jump's depth (%)."""
-        return self.depth_percent if self.motion == "cmj" else self.squat_percent
-
     @property
     def maximal(self) -> bool:
         return self.height_percent >= 100.0
 
     def maximal_stage(self) -> "Request":
         """The maximal jump from the same squat with the same optimizer settings and no given start."""
-        return replace(self, height_percent=100.0, x0=None, x0_label=None, max_height_m=None, refine=False, depth_approach=False,
-                       anchor=None, anchor_label=None, pull_m=0.0)
+        return replace(self, height_percent=100.0, x0=None, x0_label=None, max_height_m=None, refine=False,
+                       depth_approach=False, anchor=None, anchor_label=None, pull_m=0.0)

@@ -82,9 +82,14 @@ def default_max_start(squat: float, objective) -> tuple[Pattern, str]:
     candidates = _candidates(squat)
     if not candidates:
         return naive_start(), NAIVE_LABEL
-    scores = objective(np.array([x for x, _ in candidates]))
-    x, label = candidates[int(np.argmin(scores))]  # argmin: the first of equal scores
+    x, label = candidates[_best_scoring([x for x, _ in candidates], objective)]
     return Pattern.from_vector(x), label
+
+
+def _best_scoring(vectors, objective) -> int:
+    """The index of the pattern vector that scores best under `objective`, in one batch of
+    simulations (argmin: on a tie the first)."""
+    return int(np.argmin(objective(np.array(vectors))))
 
 
 def naive_cmj(base: Pattern, shift_s: float, lag_s: float) -> CountermovementPattern:
@@ -106,8 +111,7 @@ def default_cmj_start(depth_percent: float, objective) -> tuple[CountermovementP
     base = shipped_max_pattern(squat) or naive_start()
     timings = [(lag, shift) for lag in CMJ_LAGS_S for shift in CMJ_SHIFTS_S]
     candidates = [naive_cmj(base, shift, lag) for lag, shift in timings]
-    scores = objective(np.array([c.vector() for c in candidates]))
-    best = int(np.argmin(scores))
+    best = _best_scoring([c.vector() for c in candidates], objective)
     lag, shift = timings[best]
     return candidates[best], (f"{NAIVE_CMJ_LABEL}: the knee and ankle extensors released {lag:g} s after the "
                               f"others, {shipped_max_pattern_name(squat)} switched on at {shift:g} s")
@@ -119,7 +123,6 @@ def depth_matched(pattern: CountermovementPattern, objective, label: str) -> tup
     the first): a countermovement jump from one depth made a start for another, whose dip the
     switch-on time sets."""
     candidates = [pattern.switched_on_later(shift) for shift in CMJ_MATCH_SHIFTS_S]
-    scores = objective(np.array([c.vector() for c in candidates]))
-    best = int(np.argmin(scores))
+    best = _best_scoring([c.vector() for c in candidates], objective)
     shift = CMJ_MATCH_SHIFTS_S[best]
     return candidates[best], label if shift == 0 else f"{label}, switched on {1000 * shift:+.0f} ms"

@@ -20,7 +20,7 @@ from jumpsim.optimize.run import optimize_request
 from jumpsim.optimize.request import Request
 from jumpsim.train.spec import GridSpec
 from jumpsim.train.store import GridStore, read_result
-from jumpsim.train.tasks import Task, best_origin_run, grid_tasks
+from jumpsim.train.tasks import Task, best_origin_run, grid_tasks, retry_of
 
 MAX_ATTEMPTS = 3  # of a task whose worker died
 
@@ -97,8 +97,8 @@ class _Build:
 
     def _submit(self, task: Task) -> None:
         self.attempts[task.name] = self.attempts.get(task.name, 0) + 1
-        future = self.executor.submit(run_task, task.request(self.done), str(self.store.work_path(task.name)),
-                                      task.retry_request(self.done))
+        request = task.request(self.done)
+        future = self.executor.submit(run_task, request, str(self.store.work_path(task.name)), retry_of(request))
         self.running[future] = task.name
 
     def _collect(self) -> None:

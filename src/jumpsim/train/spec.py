@@ -26,7 +26,6 @@ as an origin run is (a countermovement jump: its approach, then its depth held),
 maximal_budget simulations and restarts, and none waits for another: the countermovement jump's
 continued family fell 2-9 cm under what a search of its own finds (docs/cmj.md).
 """
-
 from __future__ import annotations
 
 import hashlib

@@ -72,14 +72,13 @@ class Task:
                        max_height_m=done[source]["provenance"]["flight_height_m"], start_gains=start,
                        refine=start is not None, **common)
 
-    def retry_request(self, done: dict[str, dict]) -> Request | None:
-        """What to search if this task's result misses its height: a lower cell continued from the
-        next higher height's gains is searched again from its maximal program's own start (continuing
-        can lead into a dip that is never braked, a jump that never takes off); None for the others."""
-        first = self.request(done)
-        if first.start_gains is None:
-            return None
-        return replace(first, start_gains=None, refine=False)
+def retry_of(request: Request) -> Request | None:
+    """What a task searches if its request's result misses its height: a lower cell continued from the
+    next higher height's gains is searched again from its maximal program's own start (continuing
+    can lead into a dip that is never braked, a jump that never takes off); None for the others."""
+    if request.start_gains is None:
+        return None
+    return replace(request, start_gains=None, refine=False)
 
 
 def grid_tasks(spec: GridSpec) -> dict[str, Task]:
